@@ -1,0 +1,269 @@
+"""Plugins: pluggy hook specifications, the plugin manager and the registry it fills.
+
+Project name and entry-point group are both ``metatune``. The built-in plants, cases and
+optimisers register through metatune's own entry points, exactly as a third party would.
+A plugin is validated when it registers: an import error, a duplicate name or a malformed
+plant raises `PluginError` naming the plugin and the distribution it came from.
+
+Registration hooks return lists (plants, cases) or name -> factory mappings (optimisers,
+executors); observer hooks are called with keyword arguments after each attempt and run.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from importlib import metadata
+from typing import Any
+
+import pluggy
+from pydantic import ValidationError
+
+from metatune.case import Case
+from metatune.plant import Plant
+
+PROJECT = "metatune"
+hookspec = pluggy.HookspecMarker(PROJECT)
+hookimpl = pluggy.HookimplMarker(PROJECT)
+
+
+class PluginError(RuntimeError):
+    """A plugin failed to load or registered something malformed."""
+
+
+class UnknownNameError(LookupError):
+    """A plant, case or optimiser name that nothing registered."""
+
+
+class HookSpecs:
+    """What a plugin may implement (every hook is optional)."""
+
+    @hookspec
+    def metatune_plants(self) -> list[Plant]:
+        """Plants this plugin provides."""
+
+    @hookspec
+    def metatune_cases(self) -> list[Case | Mapping[str, Any]]:
+        """Case studies (models or dicts), validated against their plants."""
+
+    @hookspec
+    def metatune_inner_optimizers(self) -> Mapping[str, Callable[..., Any]]:
+        """Inner optimisers by name: factories `f(**options) -> InnerOptimizer`."""
+
+    @hookspec
+    def metatune_meta_optimizers(self) -> Mapping[str, Callable[..., Any]]:
+        """Meta-optimisers by name: factories `f(case, **options) -> MetaOptimizer`."""
+
+    @hookspec
+    def metatune_executors(self) -> Mapping[str, Callable[..., Any]]:
+        """Bench executors by name: factories `f(**options) -> Executor`."""
+
+    @hookspec
+    def metatune_attempt_finished(self, run: Any, attempt: Any) -> None:
+        """Called after every finished attempt (loggers, dashboards)."""
+
+    @hookspec
+    def metatune_run_finished(self, run: Any, result: Any) -> None:
+        """Called once a run has its result."""
+
+
+@dataclass(frozen=True)
+class Source:
+    """Where a registered thing came from."""
+
+    plugin: str
+    distribution: str
+    version: str
+
+    def __str__(self) -> str:
+        return f"plugin {self.plugin!r} ({self.distribution} {self.version})"
+
+
+@dataclass
+class Registry:
+    """Everything the plugins registered, by kind and name, with its source."""
+
+    manager: pluggy.PluginManager
+    plants: dict[str, tuple[Plant, Source]] = field(default_factory=dict)
+    cases: dict[str, tuple[Case, Source]] = field(default_factory=dict)
+    inner_optimizers: dict[str, tuple[Callable[..., Any], Source]] = field(default_factory=dict)
+    meta_optimizers: dict[str, tuple[Callable[..., Any], Source]] = field(default_factory=dict)
+    executors: dict[str, tuple[Callable[..., Any], Source]] = field(default_factory=dict)
+    sources: dict[str, Source] = field(default_factory=dict)
+
+    @property
+    def hook(self) -> Any:
+        return self.manager.hook
+
+
+def _new_manager() -> pluggy.PluginManager:
+    pm = pluggy.PluginManager(PROJECT)
+    pm.add_hookspecs(HookSpecs)
+    return pm
+
+
+def _load_entry_points(pm: pluggy.PluginManager, sources: dict[str, Source]) -> None:
+    disabled = {s.strip() for s in os.environ.get("METATUNE_DISABLE_PLUGINS", "").split(",")}
+    for ep in sorted(metadata.entry_points(group=PROJECT), key=lambda e: e.name):
+        if ep.name in disabled:
+            continue
+        dist = ep.dist
+        src = Source(ep.name, dist.name if dist else "?", dist.version if dist else "?")
+        try:
+            plugin = ep.load()
+        except Exception as exc:
+            raise PluginError(
+                f"{src} failed to load ({ep.value}): {type(exc).__name__}: {exc}. "
+                f"Fix or uninstall {src.distribution}, or set "
+                f"METATUNE_DISABLE_PLUGINS={ep.name} to skip it."
+            ) from exc
+        if pm.is_registered(plugin):
+            continue
+        try:
+            pm.register(plugin, name=ep.name)
+        except Exception as exc:
+            raise PluginError(f"{src} has a malformed hook: {exc}") from exc
+        sources[ep.name] = src
+
+
+def _collect(reg: Registry) -> None:
+    """Call each registration hook plugin by plugin, validating what comes back."""
+    for impl_name, kind in (
+        ("metatune_plants", "plants"),
+        ("metatune_inner_optimizers", "inner_optimizers"),
+        ("metatune_meta_optimizers", "meta_optimizers"),
+        ("metatune_executors", "executors"),
+        ("metatune_cases", "cases"),  # last: cases are checked against registered plants
+    ):
+        for impl in getattr(reg.hook, impl_name).get_hookimpls():
+            src = reg.sources.get(impl.plugin_name, Source(impl.plugin_name, "(registered)", "-"))
+            try:
+                returned = impl.function()
+            except Exception as exc:
+                raise PluginError(f"{src}: {impl_name}() raised {type(exc).__name__}: {exc}")
+            _add(reg, kind, returned, src)
+
+
+def _add(reg: Registry, kind: str, returned: Any, src: Source) -> None:
+    table: dict[str, tuple[Any, Source]] = getattr(reg, kind)
+    if kind in ("plants", "cases"):
+        if not isinstance(returned, (list, tuple)):
+            raise PluginError(f"{src}: metatune_{kind}() must return a list, "
+                              f"got {type(returned).__name__}")
+        items = [(_as_plant(x, src) if kind == "plants" else _as_case(reg, x, src)) for x in returned]
+        named = [(x.name, x) for x in items]
+    else:
+        if not isinstance(returned, Mapping):
+            raise PluginError(f"{src}: metatune_{kind}() must return a name -> factory mapping, "
+                              f"got {type(returned).__name__}")
+        named = list(returned.items())
+        for name, factory in named:
+            if not callable(factory):
+                raise PluginError(f"{src}: {kind[:-1].replace('_', ' ')} {name!r} is not callable")
+    for name, item in named:
+        if name in table:
+            raise PluginError(
+                f"{src} registers {kind[:-1].replace('_', ' ')} {name!r}, "
+                f"which {table[name][1]} already registered; rename one of them"
+            )
+        table[name] = (item, src)
+
+
+def _as_plant(obj: Any, src: Source) -> Plant:
+    if not isinstance(obj, Plant):
+        raise PluginError(f"{src}: metatune_plants() returned {obj!r}, not a metatune.Plant")
+    return obj
+
+
+def _as_case(reg: Registry, obj: Any, src: Source) -> Case:
+    data = obj.model_dump() if isinstance(obj, Case) else obj
+    name = data.get("name", "?") if isinstance(data, Mapping) else "?"
+    if not isinstance(data, Mapping):
+        raise PluginError(f"{src}: metatune_cases() returned {obj!r}, not a Case or a dict")
+    plant_name = data.get("plant")
+    if plant_name not in reg.plants:
+        raise PluginError(f"{src}: case {name!r} names plant {plant_name!r}, which no plugin "
+                          f"registers (known: {', '.join(sorted(reg.plants))})")
+    try:
+        return Case.model_validate(data, context={"plant": reg.plants[plant_name][0]})
+    except ValidationError as exc:
+        raise PluginError(f"{src}: case {name!r} is invalid: {format_validation_error(exc)}")
+
+
+def format_validation_error(exc: ValidationError) -> str:
+    """One line per problem, 'field.path: message (got value)'."""
+    parts = []
+    for err in exc.errors():
+        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        msg = err["msg"].removeprefix("Value error, ")
+        got = err.get("input")
+        shown = "" if isinstance(got, (dict, list)) or got is None else f" (got {got!r})"
+        parts.append(f"{loc}: {msg}{shown}")
+    return "; ".join(parts)
+
+
+_REGISTRY: Registry | None = None
+_EXTRA: list[tuple[object, str]] = []
+
+
+def registry() -> Registry:
+    """The process's registry, built from the entry points on first use."""
+    global _REGISTRY
+    if _REGISTRY is None:
+        pm = _new_manager()
+        sources: dict[str, Source] = {}
+        _load_entry_points(pm, sources)
+        for plugin, name in _EXTRA:
+            pm.register(plugin, name=name)
+            sources[name] = Source(name, "(registered at run time)", "-")
+        reg = Registry(manager=pm, sources=sources)
+        _collect(reg)
+        _REGISTRY = reg
+    return _REGISTRY
+
+
+def register(plugin: object, name: str | None = None) -> None:
+    """Register a plugin object (module or instance with hook implementations) at run time.
+
+    This is how a notebook or script adds its own plant without packaging it.
+    """
+    name = name or getattr(plugin, "__name__", None) or type(plugin).__name__
+    global _REGISTRY
+    _EXTRA.append((plugin, name))
+    _REGISTRY = None
+    try:
+        registry()
+    except PluginError:
+        _EXTRA.pop()
+        _REGISTRY = None
+        raise
+
+
+def _lookup(kind: str, name: str) -> Any:
+    table = getattr(registry(), kind)
+    if name not in table:
+        label = kind[:-1].replace("_", " ")
+        known = ", ".join(sorted(table)) or "none"
+        raise UnknownNameError(f"unknown {label} {name!r}; known: {known}")
+    return table[name][0]
+
+
+def get_plant(name: str) -> Plant:
+    return _lookup("plants", name)
+
+
+def get_case(name: str) -> Case:
+    return _lookup("cases", name)
+
+
+def get_meta_optimizer(name: str) -> Callable[..., Any]:
+    return _lookup("meta_optimizers", name)
+
+
+def get_inner_optimizer(name: str) -> Callable[..., Any]:
+    return _lookup("inner_optimizers", name)
+
+
+def get_executor(name: str) -> Callable[..., Any]:
+    return _lookup("executors", name)
