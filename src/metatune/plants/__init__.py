@@ -13,7 +13,16 @@ from metatune.case import Case
 from metatune.plant import Plant
 from metatune.plugins import hookimpl
 
-MODULES: tuple[str, ...] = ("auv",)
+MODULES: tuple[str, ...] = (
+    "auv",
+    "aircraft",
+    "ball_beam",
+    "cstr",
+    "dc_motor",
+    "inverted_pendulum",
+    "helicopter",
+    "two_link",
+)
 
 
 def _modules() -> list[ModuleType]:

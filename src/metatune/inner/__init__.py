@@ -1,0 +1,6 @@
+"""Inner optimisers: (case, GAConfig, seed, deadline) -> InnerResult."""
+
+from metatune.inner._base import GenerationCallback, InnerOptimizer
+from metatune.inner.ga import GeneticAlgorithm
+
+__all__ = ["GeneticAlgorithm", "GenerationCallback", "InnerOptimizer"]
