@@ -14,7 +14,9 @@ from metatune.case import GAConfig, Gains, Metrics
 
 
 class _Record(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # NaN (the statistics of an all-diverged population) is written as "NaN", so that a
+    # journal line reads back; JSON's null would not validate as a float.
+    model_config = ConfigDict(extra="forbid", frozen=True, ser_json_inf_nan="strings")
 
 
 class Candidate(_Record):
@@ -78,6 +80,10 @@ class InnerResult(_Record):
     diverged_fraction: float = Field(description="share of the final population that diverged")
     curve: list[Generation]
     stop_reason: StopReason
+    top_ranges: dict[str, tuple[float, float]] | None = Field(
+        None, description="per gain, (min, max) over the final population's lowest-J 10% "
+        "(non-diverged; at least 2); None when nothing converged"
+    )
 
 
 class Cost(_Record):
@@ -107,7 +113,7 @@ class Proposal(_Record):
     config: GAConfig
     reasoning: str = ""
     cost: Cost = Cost()
-    source: str = Field("", description="who proposed it, e.g. 'rules' or 'llm' or 'rules (fallback)'")
+    source: str = Field("", description="who proposed it: 'rules', 'llm', 'rules (fallback)'")
     note: str = Field("", description="anything the user should know, e.g. why a fallback engaged")
     seed: Annotated[int, Field(ge=0)] | None = Field(
         None, description="inner-run seed to use instead of the run's derived one (cascade)"

@@ -61,10 +61,8 @@ class Metrics(_Model):
         return (self.mse, self.settling, self.overshoot, self.effort)  # type: ignore[return-value]
 
     def passes(self, targets: Targets) -> dict[str, bool]:
-        return {
-            name: value <= target
-            for name, value, target in zip(METRIC_NAMES, self.targeted(), targets.as_tuple())
-        }
+        achieved = zip(METRIC_NAMES, self.targeted(), targets.as_tuple(), strict=True)
+        return {name: value <= target for name, value, target in achieved}
 
 
 class Gains(_Model):
@@ -190,7 +188,7 @@ class Case(_Model):
     @property
     def n_steps(self) -> int:
         """N = len(arange(0, T, dt)), the convention of case-studies.md section A."""
-        return int(math.ceil(round(self.horizon / self.dt, 9)))
+        return math.ceil(round(self.horizon / self.dt, 9))
 
     def with_changes(self, **changes: Any) -> Case:
         """A validated copy with some fields replaced."""

@@ -105,7 +105,12 @@ def _new_manager() -> pluggy.PluginManager:
 
 def _load_entry_points(pm: pluggy.PluginManager, sources: dict[str, Source]) -> None:
     disabled = {s.strip() for s in os.environ.get("METATUNE_DISABLE_PLUGINS", "").split(",")}
-    for ep in sorted(metadata.entry_points(group=PROJECT), key=lambda e: e.name):
+    # metatune's own entry points first, so that a third-party plugin reusing a built-in
+    # name is the one reported as the duplicate.
+    def order(ep: metadata.EntryPoint) -> tuple[bool, str]:
+        return (ep.dist is None or ep.dist.name != PROJECT, ep.name)
+
+    for ep in sorted(metadata.entry_points(group=PROJECT), key=order):
         if ep.name in disabled:
             continue
         dist = ep.dist
@@ -141,7 +146,9 @@ def _collect(reg: Registry) -> None:
             try:
                 returned = impl.function()
             except Exception as exc:
-                raise PluginError(f"{src}: {impl_name}() raised {type(exc).__name__}: {exc}")
+                raise PluginError(
+                    f"{src}: {impl_name}() raised {type(exc).__name__}: {exc}"
+                ) from exc
             _add(reg, kind, returned, src)
 
 
@@ -151,7 +158,8 @@ def _add(reg: Registry, kind: str, returned: Any, src: Source) -> None:
         if not isinstance(returned, (list, tuple)):
             raise PluginError(f"{src}: metatune_{kind}() must return a list, "
                               f"got {type(returned).__name__}")
-        items = [(_as_plant(x, src) if kind == "plants" else _as_case(reg, x, src)) for x in returned]
+        items = [(_as_plant(x, src) if kind == "plants" else _as_case(reg, x, src))
+                 for x in returned]
         named = [(x.name, x) for x in items]
     else:
         if not isinstance(returned, Mapping):
@@ -188,7 +196,9 @@ def _as_case(reg: Registry, obj: Any, src: Source) -> Case:
     try:
         return Case.model_validate(data, context={"plant": reg.plants[plant_name][0]})
     except ValidationError as exc:
-        raise PluginError(f"{src}: case {name!r} is invalid: {format_validation_error(exc)}")
+        raise PluginError(
+            f"{src}: case {name!r} is invalid: {format_validation_error(exc)}"
+        ) from exc
 
 
 def format_validation_error(exc: ValidationError) -> str:
@@ -238,6 +248,16 @@ def register(plugin: object, name: str | None = None) -> None:
         _EXTRA.pop()
         _REGISTRY = None
         raise
+
+
+def reset() -> None:
+    """Forget the registry and the run-time registrations; the next lookup rebuilds it.
+
+    For tests that change what is installed (sys.path, entry points) in-process.
+    """
+    global _REGISTRY
+    _REGISTRY = None
+    _EXTRA.clear()
 
 
 def _lookup(kind: str, name: str) -> Any:

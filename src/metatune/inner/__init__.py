@@ -3,4 +3,4 @@
 from metatune.inner._base import GenerationCallback, InnerOptimizer
 from metatune.inner.ga import GeneticAlgorithm
 
-__all__ = ["GeneticAlgorithm", "GenerationCallback", "InnerOptimizer"]
+__all__ = ["GenerationCallback", "GeneticAlgorithm", "InnerOptimizer"]

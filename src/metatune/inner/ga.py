@@ -8,7 +8,7 @@
         children = single-point crossover of parent pairs, one gene reset at random
         evaluate children;  population = elites + children
 
-Statistics come from the evaluations already made: nothing is simulated twice.
+Statistics come from the evaluations already made (inner/_population.py).
 """
 
 from __future__ import annotations
@@ -18,53 +18,12 @@ import time
 import numpy as np
 
 from metatune import config as defaults
-from metatune.attempt import Candidate, GainStats, Generation, InnerResult, Stats
-from metatune.case import GAIN_NAMES, METRIC_NAMES, Case, GAConfig, Gains
+from metatune.attempt import InnerResult
+from metatune.case import Case, GAConfig
 from metatune.inner._base import GenerationCallback, InnerOptimizer
+from metatune.inner._population import Batch, record, summarise
 from metatune.inner.operators import crossover, mutate, select_parents
-from metatune.objective import baseline_cost, fitness, success_score
-from metatune.sim import Backend, PopulationMetrics, evaluate
-
-
-class _Batch:
-    """An evaluated set of candidates: gains, metrics and the three scores."""
-
-    def __init__(self, gains: np.ndarray, metrics: PopulationMetrics, case: Case, w: tuple):
-        self.gains = gains
-        self.metrics = metrics
-        targets = case.targets.as_tuple()
-        self.fitness = fitness(metrics.targeted, w)
-        self.cost = baseline_cost(metrics.targeted, targets)
-        self.score = success_score(metrics.targeted, targets)
-
-    @staticmethod
-    def join(a: _Batch, ia: np.ndarray, b: _Batch) -> _Batch:
-        out = object.__new__(_Batch)
-        out.gains = np.concatenate([a.gains[ia], b.gains])
-        out.metrics = PopulationMetrics(np.concatenate([a.metrics.values[ia], b.metrics.values]))
-        for name in ("fitness", "cost", "score"):
-            setattr(out, name, np.concatenate([getattr(a, name)[ia], getattr(b, name)]))
-        return out
-
-    def candidate(self, i: int) -> Candidate:
-        return Candidate(
-            gains=Gains(kp=self.gains[i, 0], ki=self.gains[i, 1], kd=self.gains[i, 2]),
-            metrics=self.metrics.row(i),
-            fitness=float(self.fitness[i]),
-            cost=float(self.cost[i]),
-            score=float(self.score[i]),
-        )
-
-    def ranked_best(self) -> int:
-        """Index of the best by score, then L (Candidate.rank_key)."""
-        return int(np.lexsort((self.cost, -self.score))[0])
-
-
-def _stats(values: np.ndarray) -> Stats:
-    if values.size == 0:
-        return Stats(mean=float("nan"), std=float("nan"), min=float("nan"), max=float("nan"))
-    return Stats(mean=float(values.mean()), std=float(values.std()),
-                 min=float(values.min()), max=float(values.max()))
+from metatune.sim import Backend, evaluate
 
 
 class GeneticAlgorithm(InnerOptimizer):
@@ -88,15 +47,15 @@ class GeneticAlgorithm(InnerOptimizer):
         weights = config.weights.as_tuple()
         size = config.population
         n_parents = max(2, size // 5)
-        n_elites = min(defaults.ELITES, n_parents)
+        n_elites = min(defaults.ELITES, n_parents, size - 1)  # at least one child
 
-        def run_batch(gains: np.ndarray) -> _Batch:
-            return _Batch(gains, evaluate(case, gains, backend=backend), case, weights)
+        def run_batch(gains: np.ndarray) -> Batch:
+            return Batch(gains, evaluate(case, gains, backend=backend), case, weights)
 
         pop = run_batch(rng.uniform(low, high, size=(size, 3)))
         nfe = size
         best = pop.candidate(pop.ranked_best())
-        curve = [self._record(0, nfe, pop)]
+        curve = [record(0, nfe, pop)]
         if on_generation:
             on_generation(curve[-1])
         done = 0
@@ -116,48 +75,15 @@ class GeneticAlgorithm(InnerOptimizer):
             offspring = run_batch(children)
             nfe += len(children)
             done += 1
-            pop = _Batch.join(pop, parents[:n_elites], offspring)
+            pop = Batch.join(pop, parents[:n_elites], offspring)
             top = offspring.candidate(offspring.ranked_best())
             if top.rank_key() < best.rank_key():
                 best = top
-            curve.append(self._record(done, nfe, pop))
+            curve.append(record(done, nfe, pop))
             if on_generation:
                 on_generation(curve[-1])
 
-        j_best = int(np.argmin(pop.fitness))
-        ok = ~pop.metrics.diverged
-        gain_stats = {}
-        for g, name in enumerate(GAIN_NAMES):
-            value = pop.gains[j_best, g]
-            margin = defaults.BOUNDARY_FRACTION * (high[g] - low[g])
-            gain_stats[name] = GainStats(
-                **_stats(pop.gains[:, g]).model_dump(),
-                low=float(low[g]), high=float(high[g]), best=float(value),
-                at_lower=bool(value <= low[g] + margin), at_upper=bool(value >= high[g] - margin),
-            )
-        metric_stats = {
-            name: _stats(pop.metrics.targeted[ok, i]) for i, name in enumerate(METRIC_NAMES)
-        }
-        return InnerResult(
-            best_fitness=pop.candidate(j_best),
-            best=best,
-            nfe=nfe,
-            seconds=time.perf_counter() - start,
-            generations=done,
-            gain_stats=gain_stats,
-            metric_stats=metric_stats,
-            diverged_fraction=float((~ok).mean()),
-            curve=curve,
-            stop_reason=stop,  # type: ignore[arg-type]
-        )
-
-    @staticmethod
-    def _record(generation: int, nfe: int, pop: _Batch) -> Generation:
-        ok = ~pop.metrics.diverged
-        return Generation(
-            generation=generation,
-            nfe=nfe,
-            best_fitness=float(pop.fitness.min()),
-            best_cost=float(pop.cost.min()),
-            mean_cost=float(pop.cost[ok].mean()) if ok.any() else defaults.COST_PENALTY,
+        return summarise(
+            pop, best, low=low, high=high, nfe=nfe, seconds=time.perf_counter() - start,
+            generations=done, curve=curve, stop=stop,  # type: ignore[arg-type]
         )

@@ -71,7 +71,7 @@ CASES = [
         output=0,
         x0=(0.1, 0.0, 0.0, 0.0),
         description="Two-link manipulator: regulate joint 1 from 0.1 rad back to 0 with "
-        "tau1 (limited to +-1 N m), joint 2 unactuated (Spong et al.). As in the paper.",
+        "tau1 (limited to +-1 N m), tau2 held at 0 (Spong et al.). As in the paper.",
         objective="Bring joint 1 to 0 within 1 s; overshoot under 1% is the binding target.",
         **_COMMON,  # type: ignore[arg-type]
     ),
@@ -81,7 +81,7 @@ CASES = [
         output=1,
         x0=(0.0, 0.1, 0.0, 0.0),
         description="Two-link manipulator: regulate joint 2 from 0.1 rad back to 0 with "
-        "tau2 (limited to +-1 N m), joint 1 unactuated (Spong et al.). As in the paper.",
+        "tau2 (limited to +-1 N m), tau1 held at 0 (Spong et al.). As in the paper.",
         objective="Bring joint 2 to 0 within 1 s with under 1% overshoot, while joint 1 "
         "swings freely.",
         **_COMMON,  # type: ignore[arg-type]

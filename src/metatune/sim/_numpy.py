@@ -48,6 +48,8 @@ def run(s: Setup, gains: np.ndarray, record: bool = False) -> tuple[np.ndarray, 
     if record:
         ys, us, xs = np.empty((steps, n)), np.empty((steps, n)), np.empty((steps, ns, n))
 
+    all_alive = True  # while no candidate has diverged, the masks below are not needed
+    entry = neg_s0 = e0
     with np.errstate(all="ignore"):
         for k in range(steps):
             e = r - x[s.output]
@@ -59,6 +61,34 @@ def run(s: Setup, gains: np.ndarray, record: bool = False) -> tuple[np.ndarray, 
             dx = f(k * dt, x, u_vec, p)
             for i in range(ns):
                 x_next[i] = x[i] + dt * dx[i]
+            if all_alive and np.abs(x_next).max() <= config.STATE_LIMIT:  # NaN fails too
+                # fast path, the same arithmetic as the masked one below: nobody diverged
+                x, x_next = x_next, x
+                y = x[s.output]
+                err = y - r
+                abs_err = np.abs(err)
+                if k == 0:
+                    e0 = abs_err
+                    s0 = np.sign(err)
+                    entry = config.OVERSHOOT_ENTRY * e0
+                    neg_s0 = -s0
+                sse = sse + err * err
+                effort = effort + np.abs(v)
+                last_out = np.where(abs_err > s.band, k, last_out)
+                entered |= abs_err < entry
+                opposite = entered & (np.sign(err) == neg_s0)
+                peak = np.where(opposite, np.maximum(peak, abs_err), peak)
+                if span != 0 and k90.min() < 0:  # k90 reached implies k10 reached
+                    progress = (y - y_init) / span
+                    k10 = np.where((k10 < 0) & (progress >= 0.1), k, k10)
+                    k90 = np.where((k90 < 0) & (progress >= 0.9), k, k90)
+                if k >= tail_from:
+                    tail_sum = tail_sum + y
+                if record:
+                    ys[k], us[k], xs[k] = y, v, x
+                e_prev = e
+                continue
+            all_alive = False
             bad = ~(np.abs(x_next) <= config.STATE_LIMIT).all(axis=0)  # also catches NaN
             died = np.where(alive & bad, k, died)
             alive &= ~bad

@@ -27,7 +27,7 @@ def settling_band(reference: float) -> float:
 
 def steady_state_samples(dt: float, n_steps: int) -> int:
     """How many final samples the steady-state error averages over."""
-    return max(1, min(n_steps, int(round(config.STEADY_STATE_WINDOW / dt))))
+    return max(1, min(n_steps, round(config.STEADY_STATE_WINDOW / dt)))
 
 
 def signal_metrics(
