@@ -14,7 +14,6 @@ holds finished cells is resumed, so time a fresh one.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import tempfile
 import time
@@ -23,7 +22,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from metatune.bench import parse_methods, run_bench, tables
+from metatune.bench import LocalExecutor, parse_methods, run_bench, tables
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,8 +36,8 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="metatune-grid-") as tmp:
         out = args.out or Path(tmp)
         started = time.perf_counter()
-        report = run_bench(methods=parse_methods(args.methods), out=out,
-                           executor_options={"workers": args.workers} if args.workers else {})
+        with LocalExecutor(args.workers) as pool:
+            report = run_bench(methods=parse_methods(args.methods), out=out, executor=pool)
         wall = time.perf_counter() - started
         console = Console(width=200 if not sys.stdout.isatty() else None, highlight=False)
         for table in tables(report.summary):
@@ -55,10 +54,9 @@ def main(argv: list[str] | None = None) -> int:
             per.add_row(m.label, str(len(rows)), f"{nfe:,}", f"{nfe / max(1, len(rows)):,.0f}",
                         f"{sum(r['seconds'] for r in rows):.1f}")
         console.print(per)
-        workers = args.workers or len(os.sched_getaffinity(0))
         console.print(
-            f"{report.cells} cells ({report.ran} run, {report.skipped} already done) on "
-            f"{workers} workers: wall time {wall:.1f} s, total NFE {report.nfe:,} "
+            f"{report.cells} cells ({report.ran} run, {report.skipped} already done) on a "
+            f"{pool.describe()}: wall time {wall:.1f} s, total NFE {report.nfe:,} "
             f"({report.nfe / wall:,.0f} simulations per second of wall time)"
         )
         if report.errors:

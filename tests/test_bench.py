@@ -301,3 +301,15 @@ def test_llm_column_on_the_fake_server_then_replayed_with_no_server(tmp_path):
                       replay=live)  # the server is gone: every answer is the recording's
     assert not again.errors
     assert _essence(again.summary)[1] == _essence(first.summary)[1]
+
+
+def test_lazy_exports_are_the_named_objects_even_after_their_modules_load():
+    """A submodule named like an export would shadow it once imported (the package
+    attribute becomes the module): every export must survive its module's import."""
+    import importlib
+
+    import metatune.bench as bench
+
+    for name, module in bench._EXPORTS.items():
+        loaded = importlib.import_module(f"metatune.bench.{module}")
+        assert getattr(bench, name) is getattr(loaded, name)

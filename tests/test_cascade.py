@@ -75,7 +75,7 @@ def test_ask_twice_without_tell_is_an_error():
 
 def test_generation_advances_only_when_all_told_and_elite_is_kept():
     opt = CascadeOptimizer(CASE, seed=1)
-    first = [opt.ask(_context(k)) for k in range(1, 2)]
+    first = [opt.ask(_context(1))]
     opt.tell(_told(5.0))
     assert opt.generation == 0
     for k in range(2, 6):

@@ -341,6 +341,24 @@ def test_help_does_not_import_numba_or_matplotlib():
     assert out.strip() == "[]"
 
 
+def test_import_metatune_and_help_stay_light():
+    """`import metatune` and building the parser load neither numpy nor pydantic: the public
+    names are imported on first use, the commands import what they need when they run."""
+    code = ("import sys, metatune; from metatune import cli; cli.build_parser(); "
+            "print(sorted(m for m in ('numpy', 'pydantic', 'pluggy') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]"
+
+
+def test_every_public_name_resolves():
+    import metatune
+
+    for name in metatune.__all__:
+        assert getattr(metatune, name) is not None, name
+    assert metatune.plugins.get_case is metatune.get_case  # submodules, too
+
+
 # --------------------------------------------------------------------------- README and CI
 
 

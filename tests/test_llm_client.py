@@ -13,7 +13,14 @@ from pathlib import Path
 import pytest
 
 from metatune.case import GAConfig
-from metatune.meta.llm.client import LLMClient, LLMError, ReplayMissError, Settings
+from metatune.meta.llm.client import (
+    LLMClient,
+    LLMError,
+    ReplayMissError,
+    Settings,
+    classify,
+    load_litellm,
+)
 from metatune.meta.llm.ledger import Ledger
 from metatune.meta.llm.prompts import Prompt
 from metatune.meta.llm.transcript import Recording, Transcript
@@ -99,6 +106,24 @@ def test_errors_are_classified_and_only_transient_ones_retried(
         client.propose(PROMPT, attempt=2)
     assert err.value.kind == kind and len(fake.requests) == tries
     assert SECRET not in str(err.value)
+
+
+def test_keys_the_client_never_sent_itself_are_scrubbed_too(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """litellm reads a provider's key variable by itself, and a key may sit in api_base:
+    neither passes through `api_key`, and neither may reach a message (so the transcript)."""
+    litellm = load_litellm()
+    hidden = "plain-looking-provider-key-42"
+    monkeypatch.setenv("DEEPSEEK_API_KEY", hidden)
+    err = litellm.AuthenticationError(message=f"invalid key {hidden}", llm_provider="deepseek",
+                                      model="deepseek-chat")
+    message = str(classify(err, Settings(model="deepseek/deepseek-chat")))
+    assert hidden not in message and "DEEPSEEK_API_KEY" in message
+    query = "opaque0123456789"
+    settings = Settings(model="openai/x", api_base=f"http://127.0.0.1:9/v1?k={query}")
+    err = litellm.APIConnectionError(message=f"cannot POST /v1/chat?k={query}",
+                                     llm_provider="openai", model="x")
+    message = str(classify(err, settings))
+    assert query not in message and "cannot reach the server at http://127.0.0.1:9/v1" in message
 
 
 def test_a_hang_past_the_timeout_is_a_timeout(fake_llm, tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]

@@ -10,7 +10,14 @@ import pytest
 from metatune.case import GAConfig
 from metatune.meta.llm.answer import AnswerError, parse_answer
 from metatune.meta.llm.ledger import Ledger, Price
-from metatune.meta.llm.transcript import Recording, Transcript, redact, request_key, safe_url
+from metatune.meta.llm.transcript import (
+    Recording,
+    Transcript,
+    redact,
+    request_key,
+    safe_url,
+    url_secrets,
+)
 
 GOOD = {**GAConfig.manual_init().model_dump(), "reasoning": "why {not}"}
 
@@ -94,12 +101,32 @@ def test_secrets_are_scrubbed() -> None:
         "https://api.example.com:8443/v1")
 
 
-def test_request_key_ignores_nothing_but_the_model() -> None:
+@pytest.mark.parametrize(("text", "secret"), [
+    ("API key not valid: AIzaSyA-0123456789abcdefghijklmnopqrstu", "AIzaSyA-0123456789"),
+    ("sent Authorization: Bearer eyJhbGciOi.JIUzI1NiJ9-x was refused", "eyJhbGciOi"),
+    ("POST https://bob:s3cretpass@llm.example.com/v1 failed", "s3cretpass"),
+    ("404 for url 'https://host/v1/chat?api-version=1&api_key=q7Secret'", "q7Secret"),
+    ("404 for url https://host/v1?key=q7Secret&x=1", "q7Secret"),
+])
+def test_secret_shapes_are_scrubbed_unnamed(text: str, secret: str) -> None:
+    scrubbed = redact(text)
+    assert secret not in scrubbed and "[redacted]" in scrubbed
+
+
+def test_url_secrets_are_the_password_and_long_query_values() -> None:
+    assert url_secrets("https://bob:pw@h/v1?key=q7Secret01&api-version=1") == ["pw", "q7Secret01"]
+    assert url_secrets("http://127.0.0.1:8000/v1") == [] == url_secrets(None)
+
+
+def test_request_key_is_the_content_of_the_messages_and_params() -> None:
     messages = [{"role": "user", "content": "hi"}]
+    reordered = [{"content": "hi", "role": "user"}]  # the same request, built another way
     assert request_key(messages, {"temperature": 0.0}) == request_key(
-        list(messages), {"temperature": 0.0})
+        reordered, {"temperature": 0.0})
     assert request_key(messages, {"temperature": 0.0}) != request_key(
         messages, {"temperature": 0.5})
+    assert request_key(messages, {"temperature": 0.0}) != request_key(
+        [{"role": "user", "content": "hi!"}], {"temperature": 0.0})
 
 
 def test_recording_replays_each_keys_outcomes_in_order(tmp_path) -> None:  # type: ignore[no-untyped-def]

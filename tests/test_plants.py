@@ -4,6 +4,9 @@ agreement, the known-passing gains of case-studies.md, and Case validation."""
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 from importlib import import_module
 
 import numpy as np
@@ -266,3 +269,27 @@ def test_case_validation_names_the_field(changes: dict, words: list[str]) -> Non
     message = _error(_auv_data(**changes))
     for word in words:
         assert word in message, (word, message)
+
+
+def _avx512_features() -> list[str]:
+    found = np.__config__.CONFIG.get("SIMD Extensions", {}).get("found", [])
+    return [f for f in found if f.startswith(("X86_V4", "AVX512"))]
+
+
+def test_exact_mode_makes_every_plant_bit_exact() -> None:
+    """With numpy's AVX-512 loops switched off (NPY_DISABLE_CPU_FEATURES), numpy's exp and
+    pow are libm's, and the backends agree to the last bit on every plant."""
+    script = (
+        "import numpy as np, metatune\n"
+        "from metatune.sim import evaluate\n"
+        "for name in ('cstr', 'aircraft_pitch'):\n"
+        "    case = metatune.get_case(name)\n"
+        "    g = np.random.default_rng(5).uniform([0, 0, 0], [200, 50, 50], size=(16, 3))\n"
+        "    a = evaluate(case, g, backend='numba').values\n"
+        "    b = evaluate(case, g, backend='numpy').values\n"
+        "    print(name, np.array_equal(a, b, equal_nan=True))\n"
+    )
+    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": " ".join(_avx512_features())}
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                         text=True, check=True).stdout.split()
+    assert out == ["cstr", "True", "aircraft_pitch", "True"]

@@ -146,6 +146,24 @@ def test_failed_run_time_registration_leaves_registry_usable(clean_registry):
     assert "auv" in plugins.registry().plants
 
 
+def test_a_misspelt_hook_is_an_error_not_silence(clean_registry):
+    class Typo:
+        @plugins.hookimpl
+        def metatune_plant(self):  # the hook is metatune_plants
+            return []
+
+    with pytest.raises(plugins.PluginError, match=r"plugin 'typo' .*unknown hook "
+                                                  r"'metatune_plant'.*metatune_plants"):
+        plugins.register(Typo(), name="typo")
+    assert "auv" in plugins.registry().plants  # and the registry still works
+
+
+def test_a_plugin_name_clash_names_both(clean_registry):
+    with pytest.raises(plugins.PluginError, match=r"plugin 'builtin_plants' \(metatune .*\) "
+                                                  r"already has that name"):
+        plugins.register(object(), name="builtin_plants")
+
+
 # --------------------------------------------------------------------------- broken plugins
 
 BROKEN_CASES = {

@@ -110,7 +110,7 @@ def test_simulate_plot_writes_one_response(tmp_path, capsys):
     assert "success score" in capsys.readouterr().out
 
 
-def test_a_diverged_response_is_drawn_up_to_where_it_diverged():
+def test_a_diverged_response_is_drawn_up_to_where_it_diverged(clean_registry):
     from metatune import Case, Plant, Targets, plugins
 
     class Unstable:
@@ -120,14 +120,11 @@ def test_a_diverged_response_is_drawn_up_to_where_it_diverged():
                           states=("y",), inputs=("u",))]
 
     plugins.register(Unstable(), name="report_unstable_plugin")
-    try:
-        case = Case(name="runaway", plant="report_unstable", input=0, output=0, reference=0.0,
-                    x0=(10.0,), trim=(0.0,), limits=(-1.0, 1.0), dt=0.01, horizon=20.0,
-                    targets=Targets(mse=1, settling=1, overshoot=1, effort=1))
-        traj = simulate(case, (1.0, 0.0, 0.0))
-        assert traj.metrics.diverged
-        fig = response_figure(case, (1.0, 0.0, 0.0))
-        assert "DIVERGED after" in fig.get_suptitle()
-        assert fig.axes[1].get_xlim() == (0.0, case.horizon)
-    finally:
-        plugins.reset()
+    case = Case(name="runaway", plant="report_unstable", input=0, output=0, reference=0.0,
+                x0=(10.0,), trim=(0.0,), limits=(-1.0, 1.0), dt=0.01, horizon=20.0,
+                targets=Targets(mse=1, settling=1, overshoot=1, effort=1))
+    traj = simulate(case, (1.0, 0.0, 0.0))
+    assert traj.metrics.diverged
+    fig = response_figure(case, (1.0, 0.0, 0.0))
+    assert "DIVERGED after" in fig.get_suptitle()
+    assert fig.axes[1].get_xlim() == (0.0, case.horizon)

@@ -9,9 +9,11 @@ import math
 import pytest
 
 import metatune
+from metatune import plugins
 from metatune.attempt import Attempt
 from metatune.case import GAConfig
 from metatune.engine import Budget, RunConfig, TuneResult, tune
+from metatune.engine.run import load_config, load_result
 from metatune.store import JOURNAL_FILE, RESULT_FILE, RUN_FILE, RunStore, RunStoreError
 
 SMALL = GAConfig.manual_init(generations=1).model_copy(update={"population": 4})
@@ -127,3 +129,20 @@ def test_an_unfinished_run_has_no_result_and_a_bad_result_is_named(tmp_path):
     (tmp_path / "run" / RESULT_FILE).write_text("{")
     with pytest.raises(RunStoreError, match=r"result.json cannot be read.*metatune resume"):
         store.read_result()
+
+
+def test_a_run_record_that_does_not_validate_names_its_file_and_the_fix(tmp_path):
+    """run.json and result.json are read back through one loader (engine.run), which
+    checks the case against its plant and names the file that is wrong."""
+    store = RunStore.create(tmp_path / "run", _config())
+    assert load_config(store) == _config() and load_result(store) is None
+    (tmp_path / "run" / RESULT_FILE).write_text('{"case": 1}')
+    with pytest.raises(RunStoreError, match=r"result\.json does not hold a valid run record "
+                                             r"\(case: .*metatune resume"):
+        load_result(store)
+    broken = dict(store.config, case={**store.config["case"], "x0": [0.0]})  # too few states
+    with pytest.raises(RunStoreError, match=r"run\.json does not hold a valid run record"):
+        load_config(RunStore(store.path, broken))
+    unknown = dict(store.config, case={**store.config["case"], "plant": "no_such_plant"})
+    with pytest.raises(plugins.UnknownNameError, match=r"no_such_plant.*install"):
+        load_config(RunStore(store.path, unknown))

@@ -10,9 +10,12 @@ import pytest
 from metatune import Plant, cli, get_case, get_plant, plugins
 from metatune.casefile import load_case
 from metatune.engine import Budget, tune
-from metatune.meta.llm.client import LLMError, Reply, Settings
+from metatune.meta.llm.client import LLMClient, LLMError, Reply, Settings
+from metatune.meta.llm.ledger import Ledger
+from metatune.meta.llm.transcript import Transcript
 from metatune.warmup import jacobian, nice_floor, targets_from_objective, warm_up
 
+SCRIPTED = Settings(model="scripted")
 TANK = ["--plant", "two_tank", "--reference", "15", "--input", "pump_voltage",
         "--output", "h2", "--limits", "0", "22"]
 
@@ -135,17 +138,16 @@ def test_init_model_needs_an_objective(capsys):
     assert "--objective" in capsys.readouterr().err
 
 
-class ScriptedClient:
-    """Answers `complete` with canned replies and records what it was sent."""
+class ScriptedClient(LLMClient):
+    """An LLMClient whose `complete` answers with canned replies and records what it was
+    sent (the re-query loop above it is the real one)."""
 
-    def __init__(self, *replies: str):
-        from metatune.meta.llm.ledger import Ledger
-
+    def __init__(self, *replies: str, settings: Settings = SCRIPTED):
+        super().__init__(settings, ledger=Ledger(settings.model), transcript=Transcript(None))
         self.replies = list(replies)
         self.sent: list[list[dict]] = []
-        self.ledger = Ledger("scripted")
 
-    def complete(self, messages, keyed, *, attempt, call):
+    def complete(self, messages, keyed, *, attempt, call):  # type: ignore[no-untyped-def]
         self.sent.append(messages)
         return Reply(self.replies.pop(0), None)
 
@@ -163,7 +165,7 @@ def test_targets_from_an_objective_are_validated_and_requeried():
         'Sure: {"targets": {"mse": 2, "settling": 40, "overshoot": 0.5, "effort": 0.6}, '
         '"reasoning": "never overfill: tiny overshoot"}',
     )
-    done = targets_from_objective(warm, Settings(model="scripted"), client=client)
+    done = targets_from_objective(warm, SCRIPTED, client=client)
     assert done.case.targets.as_tuple() == (2.0, 40.0, 0.5, 0.6)
     assert "never overfill" in done.notes[-1].reason
     assert "Fill gently" in client.sent[0][1]["content"]
@@ -173,9 +175,10 @@ def test_targets_from_an_objective_are_validated_and_requeried():
 def test_targets_from_an_objective_give_up_after_the_requeries():
     warm = tank_warm_up()
     bad = '{"targets": {"mse": 1, "settling": 9999, "overshoot": 1, "effort": 0.5}}'
-    client = ScriptedClient(*[bad] * 3)
+    settings = Settings(model="scripted", max_requeries=2)
+    client = ScriptedClient(*[bad] * 3, settings=settings)
     with pytest.raises(LLMError, match="below the horizon"):
-        targets_from_objective(warm, Settings(model="scripted", max_requeries=2), client=client)
+        targets_from_objective(warm, settings, client=client)
     assert len(client.sent) == 3
 
 

@@ -6,6 +6,7 @@ line of the run journal (`attempts.jsonl`), and the LLM agent renders them into 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
@@ -38,6 +39,8 @@ class Candidate(_Record):
 
 
 class Stats(_Record):
+    """Population statistics of one quantity."""
+
     mean: float
     std: float
     min: float
@@ -64,6 +67,7 @@ class Generation(_Record):
     mean_cost: float = Field(description="mean L over non-diverged candidates evaluated")
 
 
+#: Why an inner run stopped (a run's own stop reasons are engine.StopReason).
 StopReason = Literal["generations", "targets_met", "deadline"]
 
 
@@ -131,4 +135,13 @@ class Attempt(_Record):
 
     @property
     def best(self) -> Candidate:
+        """The inner run's best candidate by score, then L (what attempts are ranked by)."""
         return self.result.best
+
+
+def best_attempt(attempts: Sequence[Attempt]) -> Attempt:
+    """The attempt whose best ranks highest (Candidate.rank_key), the earliest on a tie:
+    a run's result, and its best so far while it runs."""
+    if not attempts:
+        raise ValueError("no attempts to choose the best from")
+    return min(attempts, key=lambda a: a.best.rank_key())

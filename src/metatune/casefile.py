@@ -150,7 +150,7 @@ def parse_case(text: str, *, source: str = "<string>", default_name: str | None 
         raise CaseFileError(source, [f"{lines.at('plant')}plant: unknown plant {plant_name!r}; "
                                      f"known: {_known('plants')}"]) from None
 
-    problems = _resolve_channels(merged, plant, lines)
+    problems = _check_against_plant(merged, plant, lines)
     if problems:
         raise CaseFileError(source, problems)
     try:
@@ -185,8 +185,9 @@ def _did_you_mean(key: str, allowed: tuple[str, ...]) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
-def _resolve_channels(data: dict[str, Any], plant: Plant, lines: _KeyLines) -> list[str]:
-    """Let `input`/`output` name a channel ("delta_s", "z") as well as index it."""
+def _check_against_plant(data: dict[str, Any], plant: Plant, lines: _KeyLines) -> list[str]:
+    """Resolve `input`/`output` given by name ("delta_s", "z") to the plant's channel
+    indices, in place, and check the `[params]` keys against the plant's parameters."""
     problems = []
     for key, names, kind in (("input", plant.inputs, "inputs"), ("output", plant.states, "states")):
         value = data.get(key)

@@ -15,9 +15,13 @@ Commands appear in `metatune --help` in the order they are defined. A command re
 usage problem by raising `UsageError` (or letting metatune's own errors through:
 `CaseFileError`, `PluginError`, `UnknownNameError`, pydantic's `ValidationError`, a
 `ValueError` from validation); `main` turns every one of them into exit status 2 and one
-line on stderr, never a traceback (`--debug` shows the traceback). Import heavy modules
-(numba, matplotlib, the engine) inside the command function, so that `--help` and the
-light commands start fast.
+line on stderr, never a traceback (`--debug` shows the traceback).
+
+A command body parses its arguments, calls the library and prints what it returns; what
+a table or a JSON document holds is built in a library module (`metatune.tables`,
+`runview`, `inspection`, `report`, `export`). Import those, and anything heavy, inside
+the command function: this module imports nothing but the standard library at import
+time, so that `--help` starts fast.
 """
 
 from __future__ import annotations
@@ -29,12 +33,14 @@ import logging
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
-from pydantic import ValidationError
+from metatune import __version__
 
-from metatune import __version__, plugins
-from metatune.casefile import CaseFileError
+if TYPE_CHECKING:
+    from rich.console import Console
+
+    from metatune.case import Case
 
 __all__ = ["USAGE_ERROR", "UsageError", "command", "main"]
 
@@ -47,19 +53,25 @@ class UsageError(Exception):
     """A problem with what the user asked for; reported in one line, exit status 2."""
 
 
-#: Errors that are the user's to fix: one line on stderr and exit status 2.
-USER_ERRORS: tuple[type[BaseException], ...] = (
-    UsageError,
-    CaseFileError,
-    plugins.PluginError,
-    plugins.UnknownNameError,
-    ValidationError,
-    ValueError,
-)
+def user_errors() -> tuple[type[BaseException], ...]:
+    """Errors that are the user's to fix: one line on stderr and exit status 2.
+
+    A function, not a constant, so that importing the CLI does not import pydantic and
+    the plugin machinery; it is called only once a command has failed.
+    """
+    from pydantic import ValidationError
+
+    from metatune.casefile import CaseFileError
+    from metatune.plugins import PluginError, UnknownNameError
+
+    return (UsageError, CaseFileError, PluginError, UnknownNameError, ValidationError,
+            ValueError)
 
 
 @dataclass(frozen=True)
 class Command:
+    """One `metatune NAME`: its one-line help, its arguments and its run function."""
+
     name: str
     help: str
     arguments: Callable[[argparse.ArgumentParser], None]
@@ -151,7 +163,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return USAGE_ERROR
     try:
         return int(args._run(args) or 0)
-    except USER_ERRORS as exc:
+    except user_errors() as exc:  # evaluated only when something was raised
         if args.debug:
             raise
         _error(args.command, exc)
@@ -165,8 +177,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _error(command_name: str, exc: BaseException) -> None:
+    from pydantic import ValidationError
+
+    from metatune.plugins import format_validation_error
+
     if isinstance(exc, ValidationError):
-        message = plugins.format_validation_error(exc)
+        message = format_validation_error(exc)
     else:
         message = str(exc) or type(exc).__name__
     message = " ".join(line.strip() for line in message.splitlines() if line.strip())
@@ -176,38 +192,17 @@ def _error(command_name: str, exc: BaseException) -> None:
 # --------------------------------------------------------------------------- helpers
 
 
-def _console(stderr: bool = False) -> Any:
-    """A rich console; when piped (and COLUMNS is unset) tables get 120 columns, not 80."""
-    import os
+def _console(stderr: bool = False) -> Console:
+    from metatune.tables import console
 
-    from rich.console import Console
-
-    stream = sys.stderr if stderr else sys.stdout
-    width = None
-    if not stream.isatty() and "COLUMNS" not in os.environ:
-        width = 120
-    return Console(file=stream, highlight=False, width=width, soft_wrap=True)  # paths stay whole
-
-
-def _table(title: str, **options: Any) -> Any:
-    """The house style of metatune's tables."""
-    from rich import box
-    from rich.table import Table
-
-    return Table(title=title, box=box.SIMPLE_HEAD, title_justify="left", **options)
+    return console(stderr)
 
 
 def _print_json(data: Any) -> None:
     sys.stdout.write(json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
-def _number(value: float | None, digits: int = 4) -> str:
-    if value is None:
-        return "-"
-    return f"{value:.{digits}g}"
-
-
-def _load_case(spec: str) -> Any:
+def _load_case(spec: str) -> Case:
     from metatune.casefile import load_case
 
     return load_case(spec)
@@ -223,39 +218,12 @@ def _cases_arguments(p: argparse.ArgumentParser) -> None:
 @command("cases", "List the registered case studies.", _cases_arguments)
 def _cmd_cases(args: argparse.Namespace) -> int:
     """List the registered case studies: plant, task, time grid and the four targets."""
-    reg = plugins.registry()
-    cases = [case for case, _src in sorted(reg.cases.values(), key=lambda cs: cs[0].name)]
+    from metatune import plugins, tables
+
     if args.json:
-        _print_json([
-            {**case.model_dump(mode="json"), "source": str(reg.cases[case.name][1])}
-            for case in cases
-        ])
-        return 0
-    table = _table("Case studies", caption="r reference, dt step and T horizon (s); targets: "
-                   "MSE, settling time t_s (s), overshoot M_p (%), control effort u (0..1)",
-                   caption_justify="left", pad_edge=False, collapse_padding=True)
-    rows = []
-    for case in cases:
-        plant = reg.plants[case.plant][0]
-        t = case.targets
-        rows.append((
-            case.name,
-            f"{case.plant}\n[dim]{plant.inputs[case.input]} -> {plant.states[case.output]}[/dim]",
-            _number(case.reference), _number(case.dt), _number(case.horizon),
-            _number(t.mse), _number(t.settling), _number(t.overshoot), _number(t.effort),
-        ))
-    headers = ("name", "plant\n[dim]input -> output[/dim]", "r", "dt", "T", "MSE", "t_s",
-               "M_p", "u")
-    for i, header in enumerate(headers):
-        if i == 1:
-            table.add_column(header, overflow="fold")
-        else:  # names and numbers are never cut
-            width = max([len(header), *(len(r[i]) for r in rows)])
-            table.add_column(header, justify="left" if i == 0 else "right", min_width=width,
-                             no_wrap=True)
-    for row in rows:
-        table.add_row(*row)
-    _console().print(table)
+        _print_json(tables.cases_json(plugins.registry()))
+    else:
+        _console().print(tables.cases_table(plugins.registry()))
     return 0
 
 
@@ -266,15 +234,6 @@ def _plugins_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the registry as JSON")
 
 
-_KINDS: tuple[tuple[str, str, str], ...] = (
-    ("plants", "plant", "plants"),
-    ("cases", "case study", "case studies"),
-    ("inner_optimizers", "inner optimiser", "inner optimisers"),
-    ("meta_optimizers", "meta-optimiser", "meta-optimisers"),
-    ("executors", "executor", "executors"),
-)
-
-
 @command("plugins", "List what the installed plugins register, and from where.",
          _plugins_arguments)
 def _cmd_plugins(args: argparse.Namespace) -> int:
@@ -283,49 +242,12 @@ def _cmd_plugins(args: argparse.Namespace) -> int:
 
     A plugin that fails to load is reported by name and distribution; set
     METATUNE_DISABLE_PLUGINS=NAME[,NAME...] to skip it."""
-    reg = plugins.registry()
-    rows = [
-        {"kind": label, "name": name, "plugin": src.plugin, "distribution": src.distribution,
-         "version": src.version}
-        for kind, label, _plural in _KINDS
-        for name, (_obj, src) in sorted(getattr(reg, kind).items())
-    ]
+    from metatune import plugins, tables
+
     if args.json:
-        _print_json({
-            "plugins": [
-                {"plugin": s.plugin, "distribution": s.distribution, "version": s.version}
-                for s in reg.sources.values()
-            ],
-            "registered": rows,
-        })
-        return 0
-    console = _console()
-    loaded = _table("Plugins")
-    loaded.add_column("plugin", no_wrap=True)
-    loaded.add_column("distribution", no_wrap=True)
-    loaded.add_column("version", no_wrap=True)
-    loaded.add_column("registers")
-    for name, src in sorted(reg.sources.items()):
-        counts = [
-            f"{n} {plural if n != 1 else label}"
-            for kind, label, plural in _KINDS
-            if (n := sum(1 for _o, s in getattr(reg, kind).values() if s.plugin == name))
-        ]
-        loaded.add_row(name, src.distribution, src.version, ", ".join(counts) or "-")
-    console.print(loaded)
-    table = _table("Registered")
-    table.add_column("kind", no_wrap=True)
-    table.add_column("name", no_wrap=True)
-    table.add_column("plugin", no_wrap=True)
-    table.add_column("distribution", no_wrap=True)
-    for kind, _label, plural in _KINDS:
-        entries = sorted(getattr(reg, kind).items())
-        if not entries:
-            table.add_row(plural, "[dim](none)[/dim]", "", "", end_section=True)
-        for i, (name, (_obj, src)) in enumerate(entries):
-            table.add_row(plural if i == 0 else "", name, src.plugin,
-                          f"{src.distribution} {src.version}", end_section=i == len(entries) - 1)
-    console.print(table)
+        _print_json(tables.plugins_json(plugins.registry()))
+    else:
+        _console().print(tables.plugins_view(plugins.registry()))
     return 0
 
 
@@ -349,11 +271,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     """Simulate the closed loop of CASE with the PID gains KP KI KD and show its metrics,
     each against its target, the success score (25 per met target) and the baseline
     cost L = sum (achieved - target) / target."""
-    import numpy as np
-
-    from metatune import sim
-    from metatune.case import METRIC_NAMES, Gains
-    from metatune.objective import baseline_cost, success_score
+    from metatune import plugins, sim
+    from metatune.case import Gains
+    from metatune.tables import Scorecard
 
     case = _load_case(args.case)
     gains = Gains(kp=args.gains[0], ki=args.gains[1], kd=args.gains[2])
@@ -363,61 +283,20 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     except RuntimeError as exc:  # --backend numba on a plant numba cannot compile
         raise UsageError(str(exc)) from exc
     backend = args.backend
-    if backend == "auto":
+    if backend == "auto":  # which one ran: evaluate falls back to numpy, once per plant
         from metatune.sim import _numba
 
         backend = "numpy" if plant.name in _numba.FALLBACK_REASONS else "numba"
-    metrics = result.row(0)
-    targeted = np.asarray([metrics.targeted()])
-    targets = case.targets.as_tuple()
-    score = float(success_score(targeted, targets)[0])
-    cost = float(baseline_cost(targeted, targets)[0])
-    passes = metrics.passes(case.targets)
+    card = Scorecard.of(case, gains, result.row(0), backend)
     if args.plot:
         from metatune.report import response_figure, save
 
         path = save(response_figure(case, gains), args.plot)
         print(f"{PROG} simulate: wrote {path}", file=sys.stderr)
-
     if args.json:
-        _print_json({
-            "case": case.name,
-            "plant": case.plant,
-            "gains": gains.model_dump(),
-            "backend": backend,
-            "diverged": metrics.diverged,
-            "metrics": metrics.model_dump(exclude={"diverged"}),
-            "targets": case.targets.model_dump(),
-            "passes": passes,
-            "success_score": score,
-            "baseline_cost": cost,
-        })
-        return 0
-
-    labels = {"mse": "MSE", "settling": "settling time (s)", "overshoot": "overshoot (%)",
-              "effort": "control effort", "rise_time": "rise time 10-90% (s)",
-              "steady_state_error": "steady-state error"}
-    title = (f"{case.name}: Kp={_number(gains.kp)} Ki={_number(gains.ki)} "
-             f"Kd={_number(gains.kd)} ({backend})")
-    table = _table(title)
-    table.add_column("metric")
-    table.add_column("achieved", justify="right")
-    table.add_column("target", justify="right")
-    table.add_column("", justify="center")
-    for name in METRIC_NAMES:
-        ok = passes[name]
-        table.add_row(labels[name], _number(getattr(metrics, name)),
-                      _number(getattr(case.targets, name)),
-                      "[green]pass[/green]" if ok else "[red]fail[/red]")
-    for name in ("rise_time", "steady_state_error"):
-        table.add_row(labels[name], _number(getattr(metrics, name)), "", "")
-    console = _console()
-    console.print(table)
-    if metrics.diverged:
-        console.print("[red]The closed loop diverged[/red] (a state went NaN, Inf or "
-                      "beyond 1e6); it gets the divergence penalty.")
-    console.print(f"success score [bold]{score:.0f}[/bold]/100   "
-                  f"baseline cost L = [bold]{cost:.4g}[/bold]")
+        _print_json(card.to_json())
+    else:
+        _console().print(card.view())
     return 0
 
 
@@ -595,11 +474,12 @@ def _cmd_resume(args: argparse.Namespace) -> int:
     consumption restored; it ends with the result the uninterrupted run would have had. A
     finished run just prints its result."""
     from metatune.engine import ResumeError, resume
+    from metatune.engine.run import load_config
     from metatune.store import RunStore
 
-    budget = RunStore.open(args.run_dir).config.get("budget") or {}
+    max_attempts = load_config(RunStore.open(args.run_dir)).budget.max_attempts
     try:
-        return _run_with_progress(args, budget.get("max_attempts"),
+        return _run_with_progress(args, max_attempts,
                                   lambda observer: resume(args.run_dir, observer=observer))
     except ResumeError as exc:
         raise UsageError(str(exc)) from exc
@@ -628,15 +508,13 @@ def _cmd_show(args: argparse.Namespace) -> int:
         else:
             _console().print(attempt_detail(run, args.attempt))
         return 0
-    from metatune.case import Case
-    from metatune.engine import TuneResult
+    from metatune.engine.run import load_config, load_result
     from metatune.runview import print_result, print_unfinished
     from metatune.store import RunStore
 
     store = RunStore.open(args.run_dir)
-    finished = store.read_result()
-    if finished is not None:
-        result = TuneResult.model_validate(finished)
+    result = load_result(store)
+    if result is not None:
         if args.json:
             sys.stdout.write(result.model_dump_json(indent=2) + "\n")
         else:
@@ -644,13 +522,11 @@ def _cmd_show(args: argparse.Namespace) -> int:
         return 0
     attempts = store.attempts()
     if args.json:
-        sys.stdout.write(json.dumps({
-            "finished": False, "run": store.config,
-            "attempts": [json.loads(a.model_dump_json()) for a in attempts],
-        }, indent=2) + "\n")
-        return 0
-    print_unfinished(_console(), Case.model_validate(store.config["case"]), attempts,
-                     str(store.path))
+        _print_json({"finished": False, "run": store.config,
+                     # via JSON text: NaN statistics are written "NaN", as in the journal
+                     "attempts": [json.loads(a.model_dump_json()) for a in attempts]})
+    else:
+        print_unfinished(_console(), load_config(store).case, attempts, str(store.path))
     return 0
 
 
@@ -702,11 +578,20 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-def _export_arguments(p: argparse.ArgumentParser) -> None:
+def _export_format(text: str) -> str:
+    """An argparse type for --format, checked against `export.FORMATS` only when given, so
+    that building the parser does not import pydantic."""
     from metatune.export import FORMATS
 
+    if text not in FORMATS:
+        raise argparse.ArgumentTypeError(f"invalid choice: {text!r} (choose from "
+                                         f"{', '.join(FORMATS)})")
+    return text
+
+
+def _export_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", metavar="DIR", help="a run directory (see 'metatune tune --out')")
-    p.add_argument("--format", choices=FORMATS, default="json",
+    p.add_argument("--format", type=_export_format, default="json", metavar="{json,python}",
                    help="json (gains, case, metrics, provenance) or python (a standalone "
                         "discrete PID); default: json")
     p.add_argument("--out", metavar="FILE", default=None, help="write to FILE, not stdout")
@@ -778,6 +663,7 @@ def _cmd_init(args: argparse.Namespace) -> int:
     suggestion is explained here and as a comment in the file."""
     from pathlib import Path
 
+    from metatune import plugins
     from metatune.case import Targets
     from metatune.warmup import warm_up
 

@@ -95,6 +95,10 @@ DE_STRATEGY: str = "best1bin"
 DE_MUTATION: tuple[float, float] = (0.5, 1.0)
 DE_RECOMBINATION: float = 0.7
 DE_MIN_POPULATION: int = 5
+#: The bench's `de` baseline: scipy's default population (popsize 15 x 3 gains) and the
+#: generations that give it the Regular GA's simulation budget (45 x 89 = 4005 vs 4010).
+DE_BASELINE_POPULATION: int = 45
+DE_BASELINE_GENERATIONS: int = 88
 
 #: Warm-up (`metatune init`): forward Euler is unstable for a mode with |lambda| dt > this.
 WARMUP_EULER_LIMIT: float = 2.0
@@ -192,7 +196,3 @@ PAPER_SEEDS: int = 5
 FIGURE_DPI: int = 110
 #: Response figures show this many settling times (when shorter than the horizon).
 FIGURE_ZOOM: float = 3.0
-#: The bench's `de` baseline: scipy's default population (popsize 15 x 3 gains) and the
-#: generations that give it the Regular GA's simulation budget (45 x 89 = 4005 vs 4010).
-DE_BASELINE_POPULATION: int = 45
-DE_BASELINE_GENERATIONS: int = 88

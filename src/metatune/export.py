@@ -10,14 +10,18 @@ control sequence as `metatune.sim.simulate`, to the last bit; a test holds them 
 from __future__ import annotations
 
 import datetime as _dt
-from typing import Any, Literal
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Literal, Protocol, get_args
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from metatune import __version__
+from metatune.attempt import Candidate
 from metatune.case import Case, Gains, Metrics
 
 ExportFormat = Literal["json", "python"]
-FORMATS: tuple[str, ...] = ("json", "python")
+FORMATS: tuple[str, ...] = get_args(ExportFormat)
 #: Version tag of the JSON layout, bumped when its shape changes.
 SCHEMA = "metatune.controller/1"
 
@@ -58,12 +62,33 @@ class ExportedController(BaseModel):
     provenance: Provenance
 
 
-def controller_record(result: Any) -> ExportedController:
-    """The export record of a `TuneResult` (its best candidate and its run's provenance)."""
-    from metatune import __version__
+class TunedRun(Protocol):
+    """What an export reads from a run: a `TuneResult`, or a run directory read back by
+    `metatune.inspection.load_run` (which may be unfinished)."""
 
+    @property
+    def case(self) -> Case: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def attempts(self) -> Sequence[object]: ...
+    @property
+    def best_attempt(self) -> int: ...
+    @property
+    def best(self) -> Candidate: ...
+    @property
+    def total_nfe(self) -> int: ...
+    @property
+    def stop_reason(self) -> str: ...
+    @property
+    def run_dir(self) -> Path | None: ...
+
+
+def controller_record(result: TunedRun) -> ExportedController:
+    """The export record of a run: its best candidate and its provenance."""
     best = result.best
-    run_dir = getattr(result, "run_dir", None)
     return ExportedController(
         gains=best.gains,
         metrics=best.metrics,
@@ -72,33 +97,27 @@ def controller_record(result: Any) -> ExportedController:
         case=result.case,
         provenance=Provenance(
             metatune_version=__version__,
-            method=str(result.method),
-            seed=int(result.seed),
-            run_dir=None if run_dir is None else str(run_dir),
-            best_attempt=int(result.best_attempt),
+            method=result.method,
+            seed=result.seed,
+            run_dir=None if result.run_dir is None else str(result.run_dir),
+            best_attempt=result.best_attempt,
             attempts=len(result.attempts),
-            total_nfe=int(result.total_nfe),
-            stop_reason=str(result.stop_reason),
+            total_nfe=result.total_nfe,
+            stop_reason=result.stop_reason,
             exported_at=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         ),
     )
 
 
-def to_json(result: Any) -> str:
+def to_json(result: TunedRun) -> str:
     """The tuned controller of `result` as indented JSON."""
     return controller_record(result).model_dump_json(indent=2, by_alias=True) + "\n"
 
 
-def to_python(result: Any) -> str:
+def to_python(result: TunedRun) -> str:
     """The tuned controller of `result` as a standalone Python module."""
-    from metatune import __version__
-
-    run_dir = getattr(result, "run_dir", None)
-    origin = (
-        f"tuned by metatune {__version__} ({result.method}, seed {result.seed}"
-        + (f", run {run_dir}" if run_dir else "")
-        + ")"
-    )
+    run = f", run {result.run_dir}" if result.run_dir else ""
+    origin = f"tuned by metatune {__version__} ({result.method}, seed {result.seed}{run})"
     return pid_snippet(result.case, result.best.gains, origin=origin)
 
 
@@ -155,7 +174,7 @@ class PID:
 '''
 
 
-def export(result: Any, fmt: ExportFormat = "json") -> str:
+def export(result: TunedRun, fmt: ExportFormat = "json") -> str:
     """The tuned controller of `result` in `fmt` ("json" or "python")."""
     if fmt == "json":
         return to_json(result)

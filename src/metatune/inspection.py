@@ -11,16 +11,18 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rich import box
 from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
-from metatune import plugins
-from metatune.attempt import Attempt, Candidate
+from metatune.attempt import Attempt, Candidate, Stats, best_attempt
 from metatune.case import GAIN_NAMES, METRIC_NAMES, Case
+
+if TYPE_CHECKING:
+    from metatune.engine.run import RunConfig, TuneResult
 
 METRIC_LABELS = {"mse": "MSE", "settling": "settling time (s)", "overshoot": "overshoot (%)",
                  "effort": "control effort"}
@@ -32,26 +34,31 @@ class RunRecord:
     """A run directory as one object: configuration, attempts and (when finished) result.
 
     It has the attributes of a `TuneResult` that the views and the exporter read (case,
-    method, seed, attempts, best_attempt, best, total_nfe, run_dir), finished or not.
+    method, seed, attempts, best_attempt, best, total_nfe, run_dir, stop_reason), derived
+    from the attempts the same way the engine derives them, so a run reads the same
+    whether it finished or not.
     """
 
     path: Path
-    config: dict[str, Any]
-    case: Case
+    config: RunConfig
     attempts: list[Attempt]
-    result: Any | None
+    result: TuneResult | None
 
     @property
     def finished(self) -> bool:
         return self.result is not None
 
     @property
+    def case(self) -> Case:
+        return self.config.case
+
+    @property
     def method(self) -> str:
-        return str(self.config.get("method", "?"))
+        return self.config.method
 
     @property
     def seed(self) -> int:
-        return int(self.config.get("seed", 0))
+        return self.config.seed
 
     @property
     def run_dir(self) -> Path:
@@ -59,18 +66,17 @@ class RunRecord:
 
     @property
     def budget(self) -> dict[str, Any]:
-        return dict(self.config.get("budget") or {})
+        """The caps as run.json holds them (None: unlimited)."""
+        return self.config.budget.model_dump()
 
     @property
     def best_attempt(self) -> int:
         """1-based index of the best attempt (so far)."""
-        if self.result is not None:
-            return int(self.result.best_attempt)
-        return 1 + min(range(len(self.attempts)), key=lambda i: self.attempts[i].best.rank_key())
+        return best_attempt(self.attempts).index
 
     @property
     def best(self) -> Candidate:
-        return self.attempts[self.best_attempt - 1].best
+        return best_attempt(self.attempts).best
 
     @property
     def total_nfe(self) -> int:
@@ -86,7 +92,7 @@ class RunRecord:
 
     @property
     def stop_reason(self) -> str:
-        return str(self.result.stop_reason) if self.result is not None else "unfinished"
+        return self.result.stop_reason if self.result is not None else "unfinished"
 
     def attempt(self, k: int) -> Attempt:
         """Attempt `k` (1-based), or a ValueError saying which attempts exist."""
@@ -98,39 +104,29 @@ class RunRecord:
 
 def load_run(path: str | Path) -> RunRecord:
     """Read a run directory: result.json when the run finished, else its journal."""
-    from metatune.engine import TuneResult
+    from metatune.engine.run import load_config, load_result
     from metatune.store import RunStore
 
     store = RunStore.open(path)
-    context = _plant_context(store.config)
-    raw = store.read_result()
-    if raw is not None:
-        result = TuneResult.model_validate(raw, context=context)
-        return RunRecord(store.path, store.config, result.case, list(result.attempts), result)
-    attempts = store.attempts()
+    config = load_config(store)
+    result = load_result(store)
+    attempts = list(result.attempts) if result is not None else store.attempts()
     if not attempts:
         raise ValueError(f"{store.path}: no attempt has finished yet, so there is nothing to "
                          "show; wait for the first attempt or resume the run")
-    case = Case.model_validate(store.config.get("case"), context=context)
-    return RunRecord(store.path, store.config, case, attempts, None)
+    return RunRecord(store.path, config, attempts, result)
 
 
-def _plant_context(config: dict[str, Any]) -> dict[str, Any]:
-    case = config.get("case")
-    name = case.get("plant") if isinstance(case, dict) else None
-    try:
-        return {"plant": plugins.get_plant(name)} if isinstance(name, str) else {}
-    except plugins.UnknownNameError:
-        raise plugins.UnknownNameError(
-            f"the run's case uses plant {name!r}, which is not registered here; install the "
-            "plugin that provides it"
-        ) from None
-
-
-def _g(value: float | None, digits: int = 4) -> str:
+def number(value: float | None, digits: int = 4) -> str:
+    """`value` to `digits` significant digits for a table cell; '-' when there is none
+    (a diverged candidate's metric, the statistics of an all-diverged population)."""
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"
     return f"{value:.{digits}g}"
+
+
+def _stats_cells(s: Stats) -> tuple[str, str, str, str]:
+    return number(s.mean), number(s.std), number(s.min), number(s.max)
 
 
 def _verdict(ok: bool) -> str:
@@ -163,7 +159,7 @@ def attempt_detail(run: RunRecord, k: int) -> Group:
     theta = Table(title="GA configuration (theta)", box=box.SIMPLE_HEAD, title_justify="left")
     for col in ("", "MSE", "settling", "overshoot", "effort"):
         theta.add_column(col, justify="right")
-    theta.add_row("weight", *(_g(w) for w in c.weights.as_tuple()))
+    theta.add_row("weight", *(number(w) for w in c.weights.as_tuple()))
     theta.add_row("population", str(c.population), "", "", "")
     theta.add_row("generations", str(c.generations), "", "", "")
 
@@ -175,8 +171,8 @@ def attempt_detail(run: RunRecord, k: int) -> Group:
         s = r.gain_stats[g]
         flag = ("[yellow]at lower[/yellow]" if s.at_lower else
                 "[yellow]at upper[/yellow]" if s.at_upper else "inside")
-        gains.add_row(GAIN_LABELS[g], _g(s.low), _g(s.high), _g(s.best, 6),
-                      _g(getattr(a.best.gains, g), 6), flag)
+        gains.add_row(GAIN_LABELS[g], number(s.low), number(s.high), number(s.best, 6),
+                      number(getattr(a.best.gains, g), 6), flag)
 
     metrics = Table(title="metrics against targets", box=box.SIMPLE_HEAD, title_justify="left")
     for col in ("metric", "target", "best (score, L)", "", "best (J)"):
@@ -186,14 +182,14 @@ def attempt_detail(run: RunRecord, k: int) -> Group:
     for name in METRIC_NAMES:
         value = getattr(ranked.metrics, name)
         metrics.add_row(
-            METRIC_LABELS[name], _g(getattr(targets, name)), _g(value),
+            METRIC_LABELS[name], number(getattr(targets, name)), number(value),
             _verdict(value is not None and value <= getattr(targets, name)),
-            _g(getattr(lowest_j.metrics, name)),
+            number(getattr(lowest_j.metrics, name)),
         )
-    metrics.add_row("rise time (s)", "", _g(ranked.metrics.rise_time), "",
-                    _g(lowest_j.metrics.rise_time))
-    metrics.add_row("steady-state error", "", _g(ranked.metrics.steady_state_error), "",
-                    _g(lowest_j.metrics.steady_state_error))
+    metrics.add_row("rise time (s)", "", number(ranked.metrics.rise_time), "",
+                    number(lowest_j.metrics.rise_time))
+    metrics.add_row("steady-state error", "", number(ranked.metrics.steady_state_error), "",
+                    number(lowest_j.metrics.steady_state_error))
 
     population = Table(title="final population (diverged candidates left out)",
                        box=box.SIMPLE_HEAD, title_justify="left")
@@ -201,11 +197,10 @@ def attempt_detail(run: RunRecord, k: int) -> Group:
         population.add_column(col, justify="right", no_wrap=True)
     for g in GAIN_NAMES:
         s = r.gain_stats[g]
-        population.add_row(GAIN_LABELS[g], _g(s.mean), _g(s.std), _g(s.min), _g(s.max))
+        population.add_row(GAIN_LABELS[g], *_stats_cells(s))
     for name in METRIC_NAMES:
         m = r.metric_stats.get(name)
-        population.add_row(METRIC_LABELS[name],
-                           *((_g(m.mean), _g(m.std), _g(m.min), _g(m.max)) if m else ("-",) * 4))
+        population.add_row(METRIC_LABELS[name], *(_stats_cells(m) if m else ("-",) * 4))
     scores = Text(
         f"best: success score {ranked.score:.0f}/100, L = {ranked.cost:.4g}, J = "
         f"{ranked.fitness:.4g}"
@@ -242,18 +237,18 @@ def compare_table(runs: Sequence[RunRecord]) -> Table:
     row("best L", _best_marked([run.best.cost for run in runs], lower=True))
     row("success score", _best_marked([run.best.score for run in runs], lower=False, digits=3))
     for g in GAIN_NAMES:
-        row(GAIN_LABELS[g], [_g(getattr(run.best.gains, g), 6) for run in runs])
+        row(GAIN_LABELS[g], [number(getattr(run.best.gains, g), 6) for run in runs])
     for name in METRIC_NAMES:
         cells = []
         for run in runs:
             value = getattr(run.best.metrics, name)
             target = getattr(run.case.targets, name)
             ok = value is not None and value <= target
-            cells.append(f"{_g(value)} {_verdict(ok)}"
-                         + (f" (<= {_g(target)})" if len(cases) > 1 else ""))
+            cells.append(f"{number(value)} {_verdict(ok)}"
+                         + (f" (<= {number(target)})" if len(cases) > 1 else ""))
         label = METRIC_LABELS[name]
         if len(cases) == 1:
-            label += f" <= {_g(getattr(runs[0].case.targets, name))}"
+            label += f" <= {number(getattr(runs[0].case.targets, name))}"
         row(label, cells)
     if len(cases) > 1:
         table.caption = "the runs are on different case studies: compare with care"
@@ -263,5 +258,5 @@ def compare_table(runs: Sequence[RunRecord]) -> Table:
 def _best_marked(values: Sequence[float], *, lower: bool, digits: int = 4) -> list[str]:
     """Cells with the best value bold (ties all bold)."""
     best = min(values) if lower else max(values)
-    return [f"[bold]{_g(v, digits)}[/bold]" if v == best and len(values) > 1 else _g(v, digits)
-            for v in values]
+    return [f"[bold]{number(v, digits)}[/bold]" if v == best and len(values) > 1
+            else number(v, digits) for v in values]

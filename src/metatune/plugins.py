@@ -97,14 +97,35 @@ class Registry:
         return self.manager.hook
 
 
-def _new_manager() -> pluggy.PluginManager:
-    pm = pluggy.PluginManager(PROJECT)
-    pm.add_hookspecs(HookSpecs)
-    return pm
+#: The registration hooks' kinds (hook `metatune_<kind>`, `Registry.<kind>`), in the
+#: order they are collected: cases last, as they are checked against the registered plants.
+KINDS: tuple[str, ...] = ("plants", "inner_optimizers", "meta_optimizers", "executors", "cases")
+
+
+_HOOK_NAMES = [name for name in vars(HookSpecs) if name.startswith("metatune_")]
+
+
+def _label(kind: str) -> str:
+    """'meta_optimizers' -> 'meta optimizer', for messages."""
+    return kind[:-1].replace("_", " ")
+
+
+def _register(pm: pluggy.PluginManager, plugin: object, src: Source,
+              sources: dict[str, Source]) -> None:
+    """Register `plugin` under `src.plugin`; what pluggy rejects is a `PluginError` naming it."""
+    if src.plugin in sources:
+        raise PluginError(f"{src}: {sources[src.plugin]} already has that name; rename one of "
+                          "them")
+    try:
+        pm.register(plugin, name=src.plugin)
+    except Exception as exc:
+        raise PluginError(f"{src} has a malformed hook: {exc}") from exc
+    sources[src.plugin] = src
 
 
 def _load_entry_points(pm: pluggy.PluginManager, sources: dict[str, Source]) -> None:
     disabled = {s.strip() for s in os.environ.get("METATUNE_DISABLE_PLUGINS", "").split(",")}
+
     # metatune's own entry points first, so that a third-party plugin reusing a built-in
     # name is the one reported as the duplicate.
     def order(ep: metadata.EntryPoint) -> tuple[bool, str]:
@@ -123,32 +144,20 @@ def _load_entry_points(pm: pluggy.PluginManager, sources: dict[str, Source]) -> 
                 f"Fix or uninstall {src.distribution}, or set "
                 f"METATUNE_DISABLE_PLUGINS={ep.name} to skip it."
             ) from exc
-        if pm.is_registered(plugin):
-            continue
-        try:
-            pm.register(plugin, name=ep.name)
-        except Exception as exc:
-            raise PluginError(f"{src} has a malformed hook: {exc}") from exc
-        sources[ep.name] = src
+        if not pm.is_registered(plugin):  # two entry points naming one module
+            _register(pm, plugin, src, sources)
 
 
 def _collect(reg: Registry) -> None:
     """Call each registration hook plugin by plugin, validating what comes back."""
-    for impl_name, kind in (
-        ("metatune_plants", "plants"),
-        ("metatune_inner_optimizers", "inner_optimizers"),
-        ("metatune_meta_optimizers", "meta_optimizers"),
-        ("metatune_executors", "executors"),
-        ("metatune_cases", "cases"),  # last: cases are checked against registered plants
-    ):
-        for impl in getattr(reg.hook, impl_name).get_hookimpls():
-            src = reg.sources.get(impl.plugin_name, Source(impl.plugin_name, "(registered)", "-"))
+    for kind in KINDS:
+        hook = f"metatune_{kind}"
+        for impl in getattr(reg.hook, hook).get_hookimpls():
+            src = reg.sources[impl.plugin_name]
             try:
                 returned = impl.function()
             except Exception as exc:
-                raise PluginError(
-                    f"{src}: {impl_name}() raised {type(exc).__name__}: {exc}"
-                ) from exc
+                raise PluginError(f"{src}: {hook}() raised {type(exc).__name__}: {exc}") from exc
             _add(reg, kind, returned, src)
 
 
@@ -168,11 +177,11 @@ def _add(reg: Registry, kind: str, returned: Any, src: Source) -> None:
         named = list(returned.items())
         for name, factory in named:
             if not callable(factory):
-                raise PluginError(f"{src}: {kind[:-1].replace('_', ' ')} {name!r} is not callable")
+                raise PluginError(f"{src}: {_label(kind)} {name!r} is not callable")
     for name, item in named:
         if name in table:
             raise PluginError(
-                f"{src} registers {kind[:-1].replace('_', ' ')} {name!r}, "
+                f"{src} registers {_label(kind)} {name!r}, "
                 f"which {table[name][1]} already registered; rename one of them"
             )
         table[name] = (item, src)
@@ -185,11 +194,11 @@ def _as_plant(obj: Any, src: Source) -> Plant:
 
 
 def _as_case(reg: Registry, obj: Any, src: Source) -> Case:
+    """A case from a plugin (a `Case` or a dict), validated against its registered plant."""
     data = obj.model_dump() if isinstance(obj, Case) else obj
-    name = data.get("name", "?") if isinstance(data, Mapping) else "?"
     if not isinstance(data, Mapping):
         raise PluginError(f"{src}: metatune_cases() returned {obj!r}, not a Case or a dict")
-    plant_name = data.get("plant")
+    name, plant_name = data.get("name", "?"), data.get("plant")
     if plant_name not in reg.plants:
         raise PluginError(f"{src}: case {name!r} names plant {plant_name!r}, which no plugin "
                           f"registers (known: {', '.join(sorted(reg.plants))})")
@@ -221,12 +230,18 @@ def registry() -> Registry:
     """The process's registry, built from the entry points on first use."""
     global _REGISTRY
     if _REGISTRY is None:
-        pm = _new_manager()
+        pm = pluggy.PluginManager(PROJECT)
+        pm.add_hookspecs(HookSpecs)
         sources: dict[str, Source] = {}
         _load_entry_points(pm, sources)
         for plugin, name in _EXTRA:
-            pm.register(plugin, name=name)
-            sources[name] = Source(name, "(registered at run time)", "-")
+            _register(pm, plugin, Source(name, "(registered at run time)", "-"), sources)
+        try:  # a hook implementation whose name matches no hook (a typo) would never run
+            pm.check_pending()
+        except pluggy.PluginValidationError as exc:
+            src = sources[pm.get_name(exc.plugin)]
+            raise PluginError(f"{src}: {exc}; the hooks are: "
+                              f"{', '.join(sorted(_HOOK_NAMES))}") from exc
         reg = Registry(manager=pm, sources=sources)
         _collect(reg)
         _REGISTRY = reg
@@ -263,27 +278,31 @@ def reset() -> None:
 def _lookup(kind: str, name: str) -> Any:
     table = getattr(registry(), kind)
     if name not in table:
-        label = kind[:-1].replace("_", " ")
         known = ", ".join(sorted(table)) or "none"
-        raise UnknownNameError(f"unknown {label} {name!r}; known: {known}")
+        raise UnknownNameError(f"unknown {_label(kind)} {name!r}; known: {known}")
     return table[name][0]
 
 
 def get_plant(name: str) -> Plant:
+    """The registered plant `name` (`UnknownNameError` listing the known ones if none)."""
     return _lookup("plants", name)
 
 
 def get_case(name: str) -> Case:
+    """The registered case study `name`."""
     return _lookup("cases", name)
 
 
 def get_meta_optimizer(name: str) -> Callable[..., Any]:
+    """The factory of the registered meta-optimiser `name`."""
     return _lookup("meta_optimizers", name)
 
 
 def get_inner_optimizer(name: str) -> Callable[..., Any]:
+    """The factory of the registered inner optimiser `name`."""
     return _lookup("inner_optimizers", name)
 
 
 def get_executor(name: str) -> Callable[..., Any]:
+    """The factory of the registered bench executor `name`."""
     return _lookup("executors", name)

@@ -41,6 +41,9 @@ RUN_FIGURES: tuple[str, ...] = (
 _GAIN_LABELS = {"kp": "$K_p$", "ki": "$K_i$", "kd": "$K_d$"}
 _METRIC_LABELS = {"mse": "MSE", "settling": "settling", "overshoot": "overshoot",
                   "effort": "effort"}
+#: How the response figure's title shows each targeted metric: (label, unit).
+_TITLE_METRICS = {"mse": ("MSE", ""), "settling": ("$t_s$", " s"), "overshoot": ("$M_p$", " %"),
+                  "effort": ("effort", "")}
 _TARGET = {"color": "tab:red", "linestyle": "--", "linewidth": 1.0}
 
 
@@ -93,7 +96,7 @@ def response_figure(case: Case, gains: Gains | Sequence[float], *,
     ax_y.legend(loc="best", fontsize="small")
     ax_y.grid(alpha=0.3)
 
-    _draw_limits(ax_u, case, in_name)
+    _draw_limits(ax_u, case)
     ax_u.plot(traj.t, traj.u, color="tab:green", linewidth=1.2, label=f"{in_name} (input)")
     ax_u.set_ylabel(f"{in_name} (input)")
     _time_axis(ax_u, case, [m])
@@ -101,12 +104,10 @@ def response_figure(case: Case, gains: Gains | Sequence[float], *,
     ax_u.grid(alpha=0.3)
 
     passes = m.passes(case.targets)
-    t = case.targets
     parts = [
-        f"MSE {_fmt(m.mse)} {'≤' if passes['mse'] else '>'} {t.mse:g}",
-        f"$t_s$ {_fmt(m.settling)} s {'≤' if passes['settling'] else '>'} {t.settling:g}",
-        f"$M_p$ {_fmt(m.overshoot)} % {'≤' if passes['overshoot'] else '>'} {t.overshoot:g}",
-        f"effort {_fmt(m.effort)} {'≤' if passes['effort'] else '>'} {t.effort:g}",
+        f"{label} {_fmt(getattr(m, name))}{unit} {'≤' if passes[name] else '>'} "
+        f"{getattr(case.targets, name):g}"
+        for name, (label, unit) in _TITLE_METRICS.items()
     ]
     met = sum(passes.values())
     status = f"{met}/4 targets met"
@@ -157,7 +158,8 @@ def _draw_targets(ax: Axes, case: Case) -> None:
                    label=f"overshoot limit {case.targets.overshoot:g} %")
 
 
-def _draw_limits(ax: Axes, case: Case, in_name: str) -> None:
+def _draw_limits(ax: Axes, case: Case) -> None:
+    """The actuator limits, and the trim when there is one."""
     lo, hi = case.limits
     ax.axhline(lo, color="tab:red", linestyle="--", linewidth=1.0, label=f"limits [{lo:g}, {hi:g}]")
     ax.axhline(hi, color="tab:red", linestyle="--", linewidth=1.0)
@@ -173,7 +175,7 @@ def attempts_response_figure(run: RunRecord) -> Figure:
     fig = _figure(8.0, 6.0)
     ax_y, ax_u = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     _draw_targets(ax_y, case)
-    _draw_limits(ax_u, case, in_name)
+    _draw_limits(ax_u, case)
     colors = _attempt_colors(len(run.attempts))
     outputs = {}
     for a, color in zip(run.attempts, colors, strict=True):

@@ -16,18 +16,14 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from metatune.attempt import Attempt, Generation, Proposal
-from metatune.case import GAIN_NAMES, METRIC_NAMES, Case
+from metatune.attempt import Attempt, Generation, Proposal, best_attempt
+from metatune.case import GAIN_NAMES, METRIC_NAMES, Case, Gains
 from metatune.engine import STOP_REASONS, Observer, TuneResult
+from metatune.inspection import GAIN_LABELS, number
 
 _METRIC_LABELS = {"mse": "MSE", "settling": "t_s (s)", "overshoot": "M_p (%)", "effort": "u"}
-_GAIN_LABELS = {"kp": "Kp", "ki": "Ki", "kd": "Kd"}
 #: Below this console width the reasoning is printed under the table, not in a column.
 _WIDE = 110
-
-
-def _g(value: float | None, digits: int = 4) -> str:
-    return "-" if value is None else f"{value:.{digits}g}"
 
 
 class ProgressDisplay(Observer):
@@ -76,12 +72,12 @@ class ProgressDisplay(Observer):
             self._progress.remove_task(self._task)
         self._task = self._progress.add_task(
             f"attempt {index}{of}", total=proposal.config.generations,
-            cost="-", score=_g(self.score, 3), nfe=self.nfe,
+            cost="-", score=number(self.score, 3), nfe=self.nfe,
         )
 
     def generation_done(self, index: int, generation: Generation) -> None:
         self._progress.update(self._task, completed=generation.generation,
-                              cost=_g(generation.best_cost), nfe=self.nfe + generation.nfe)
+                              cost=number(generation.best_cost), nfe=self.nfe + generation.nfe)
 
     def attempt_finished(self, attempt: Attempt) -> None:
         self.nfe += attempt.result.nfe
@@ -93,10 +89,10 @@ class ProgressDisplay(Observer):
 
 def _theta(attempt: Attempt) -> str:
     c = attempt.proposal.config
-    weights = "/".join(_g(w, 3) for w in c.weights.as_tuple())
+    weights = "/".join(number(w, 3) for w in c.weights.as_tuple())
     lows, highs = c.bounds.as_arrays()
     bounds = "\n".join(
-        f"{_GAIN_LABELS[g]} [{_g(lo)}, {_g(hi)}]"
+        f"{GAIN_LABELS[g]} [{number(lo)}, {number(hi)}]"
         for g, lo, hi in zip(GAIN_NAMES, lows, highs, strict=True)
     )
     return f"w {weights}\n{c.population} x {c.generations}\n{bounds}"
@@ -110,10 +106,10 @@ def _reasoning(attempt: Attempt) -> str:
 
 
 def attempts_table(
-    case: Case, attempts: Sequence[Attempt], best_index: int | None, *, reasoning: bool = True
+    case: Case, attempts: Sequence[Attempt], best: int | None, *, reasoning: bool = True
 ) -> Table:
     """One row per attempt: theta, NFE, its best's metrics against the targets, L, score,
-    and (with `reasoning`) the reasoning behind it; the best attempt is starred."""
+    and (with `reasoning`) the reasoning behind it; attempt number `best` is starred."""
     table = Table(title=f"{escape(case.name)}: {len(attempts)} attempt(s)", box=box.SIMPLE_HEAD,
                   title_justify="left", show_lines=True, pad_edge=False, collapse_padding=True)
     table.add_column("#", justify="right", no_wrap=True)
@@ -121,50 +117,50 @@ def attempts_table(
     table.add_column("NFE", justify="right")
     targets = case.targets
     for name in METRIC_NAMES:
-        table.add_column(f"{_METRIC_LABELS[name]}\n<= {_g(getattr(targets, name))}",
+        table.add_column(f"{_METRIC_LABELS[name]}\n<= {number(getattr(targets, name))}",
                          justify="right")
     table.add_column("L", justify="right")
     table.add_column("score", justify="right")
     if reasoning:
         table.add_column("reasoning", min_width=20, overflow="fold")
-    for i, attempt in enumerate(attempts):
-        best = attempt.best
-        passes = best.metrics.passes(targets)
-        cells = []
-        for name in METRIC_NAMES:
-            value = _g(getattr(best.metrics, name))
-            cells.append(f"[green]{value}[/green]" if passes[name] else f"[red]{value}[/red]")
-        if best.metrics.diverged:
+    for attempt in attempts:
+        candidate = attempt.best
+        if candidate.metrics.diverged:
             cells = ["[red]diverged[/red]"] * len(METRIC_NAMES)
+        else:
+            passes = candidate.metrics.passes(targets)
+            cells = []
+            for name in METRIC_NAMES:
+                colour = "green" if passes[name] else "red"
+                cells.append(f"[{colour}]{number(getattr(candidate.metrics, name))}[/{colour}]")
         table.add_row(
-            f"{attempt.index}{' *' if i == best_index else ''}",
-            _theta(attempt), str(attempt.result.nfe), *cells,
-            _g(best.cost), f"{best.score:.0f}", *([_reasoning(attempt)] if reasoning else []),
+            f"{attempt.index}{' *' if attempt.index == best else ''}",
+            _theta(attempt), str(attempt.result.nfe), *cells, number(candidate.cost),
+            f"{candidate.score:.0f}", *([_reasoning(attempt)] if reasoning else []),
         )
     return table
 
 
 def print_attempts(
-    console: Console, case: Case, attempts: Sequence[Attempt], best_index: int | None
+    console: Console, case: Case, attempts: Sequence[Attempt], best: int | None
 ) -> None:
-    """The attempts table; on a narrow console the reasoning follows it, one per attempt."""
+    """The attempts table (attempt number `best` starred); on a narrow console the
+    reasoning follows it, one per attempt."""
     wide = console.width >= _WIDE
-    console.print(attempts_table(case, attempts, best_index, reasoning=wide))
+    console.print(attempts_table(case, attempts, best, reasoning=wide))
     if not wide:
         for attempt in attempts:
             console.print(f"{attempt.index}: {_reasoning(attempt)}")
         console.print()
 
 
-def _gains(attempt: Attempt) -> str:
-    g = attempt.best.gains
+def _gains(g: Gains) -> str:
     return f"Kp = {g.kp:.6g}, Ki = {g.ki:.6g}, Kd = {g.kd:.6g}"
 
 
 def print_result(console: Console, result: TuneResult) -> None:
     """The attempts table, how the run ended, and the tuned gains."""
-    best = result.attempts[result.best_attempt - 1]
-    print_attempts(console, result.case, result.attempts, result.best_attempt - 1)
+    print_attempts(console, result.case, result.attempts, result.best_attempt)
     spent = f"{result.total_nfe} NFE, {result.total_seconds:.1f} s"
     if result.cost.calls or result.cost.usd:
         spent += f", ${result.cost.usd:.4f} ({result.cost.calls} LLM calls)"
@@ -173,7 +169,7 @@ def print_result(console: Console, result: TuneResult) -> None:
                   f"{spent}")
     console.print(f"best: attempt {result.best_attempt}, success score "
                   f"[bold]{result.best.score:.0f}[/bold]/100, L = {result.best.cost:.4g}")
-    console.print(f"tuned gains: [bold]{_gains(best)}[/bold]")
+    console.print(f"tuned gains: [bold]{_gains(result.gains)}[/bold]")
     if result.run_dir is not None:
         console.print(f"run directory: {result.run_dir}")
 
@@ -184,8 +180,8 @@ def print_unfinished(console: Console, case: Case, attempts: Sequence[Attempt],
     if not attempts:
         console.print(f"{run_dir}: no attempt finished yet")
     else:
-        best = min(range(len(attempts)), key=lambda i: attempts[i].best.rank_key())
-        print_attempts(console, case, attempts, best)
-        console.print(f"best so far: attempt {best + 1}, success score "
-                      f"{attempts[best].best.score:.0f}/100; gains {_gains(attempts[best])}")
+        best = best_attempt(attempts)
+        print_attempts(console, case, attempts, best.index)
+        console.print(f"best so far: attempt {best.index}, success score "
+                      f"{best.best.score:.0f}/100; gains {_gains(best.best.gains)}")
     console.print(f"unfinished: continue it with 'metatune resume {run_dir}'")

@@ -58,6 +58,7 @@ class RunStore:
 
     @property
     def journal(self) -> Path:
+        """The attempt journal, attempts.jsonl."""
         return self.path / JOURNAL_FILE
 
     @classmethod
@@ -101,8 +102,11 @@ class RunStore:
 
     def append(self, attempt: Attempt) -> None:
         """Journal a finished attempt; it is on disk when this returns."""
-        with open(self.journal, "a", encoding="utf-8") as f:
-            f.write(attempt.model_dump_json() + "\n")
+        self._append((attempt.model_dump_json() + "\n").encode("utf-8"))
+
+    def _append(self, data: bytes) -> None:
+        with open(self.journal, "ab") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
 
@@ -119,10 +123,10 @@ class RunStore:
         lines = data.split(b"\n")
         last = max((i for i, raw in enumerate(lines) if raw.strip()), default=-1)
         attempts: list[Attempt] = []
-        offset = good_end = 0
+        offset = good_end = 0  # where line i ends; where the last good line ends
         dropped = False
         for i, raw in enumerate(lines):
-            start, offset = offset, offset + len(raw) + 1
+            offset += len(raw) + 1
             if not raw.strip():
                 continue
             try:
@@ -146,18 +150,16 @@ class RunStore:
                     f"{len(attempts) + 1} was expected; the journal is out of order"
                 )
             attempts.append(attempt)
-            good_end = start + len(raw) + 1
+            good_end = offset
         if repair:
-            if dropped:
-                os.truncate(self.journal, min(good_end, len(data)))
-            if attempts and not self.journal.read_bytes().endswith(b"\n"):
-                with open(self.journal, "ab") as f:
-                    f.write(b"\n")
-                    f.flush()
-                    os.fsync(f.fileno())
+            if dropped:  # good_end is just past a newline (or 0): the file ends cleanly
+                os.truncate(self.journal, good_end)
+            elif attempts and not data.endswith(b"\n"):
+                self._append(b"\n")
         return attempts
 
     def write_result(self, result: BaseModel) -> None:
+        """Write result.json; written last, it marks the run finished."""
         write_atomic(self.path / RESULT_FILE, result.model_dump_json(indent=2) + "\n")
 
     def read_result(self) -> dict[str, Any] | None:

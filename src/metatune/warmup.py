@@ -11,18 +11,22 @@ targets, and says why for each: in the printed summary and as comments in the ca
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from metatune import config
 from metatune.case import METRIC_NAMES, Case, Targets
 from metatune.plant import Plant
 from metatune.sim import simulate
 from metatune.sim.metrics import settling_band
+
+if TYPE_CHECKING:  # the LLM client only matters (and is imported) with --model
+    from metatune.meta.llm.client import LLMClient, Settings
 
 
 @dataclass(frozen=True)
@@ -63,8 +67,6 @@ class WarmUp:
 
 
 def _wrap_comment(text: str, width: int = 96) -> list[str]:
-    import textwrap
-
     return ["# " + line for line in textwrap.wrap(text, width - 2, subsequent_indent="  ")]
 
 
@@ -135,7 +137,8 @@ def _channel(value: int | str, names: tuple[str, ...], kind: str, plant: str) ->
     return index
 
 
-def _vector(values: Sequence[float] | None, n: int, what: str, names: tuple[str, ...]) -> tuple:
+def _vector(values: Sequence[float] | None, n: int, what: str,
+            names: tuple[str, ...]) -> tuple[float, ...]:
     if values is None:
         return (0.0,) * n
     if len(values) != n:
@@ -405,12 +408,25 @@ class _Probe:
 
 
 class ObjectiveAnswer(BaseModel):
-    """What the LLM must answer when turning a control objective into targets."""
+    """What the LLM must answer when turning a control objective into targets.
+
+    Validated with `context={"horizon": T}`: a settling target the horizon cannot show is
+    refused like any other bad value, so the LLM is told and asked again.
+    """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     targets: Targets
     reasoning: str = Field("", max_length=5000)
+
+    @field_validator("targets")
+    @classmethod
+    def _settles_within_the_horizon(cls, targets: Targets, info: ValidationInfo) -> Targets:
+        horizon = (info.context or {}).get("horizon")
+        if horizon is not None and not targets.settling < horizon:
+            raise ValueError(f"settling ({targets.settling:g} s) must be below the horizon "
+                             f"({horizon:g} s)")
+        return targets
 
 
 _OBJECTIVE_SYSTEM = """You set the performance targets of a PID tuning task.
@@ -440,43 +456,16 @@ def _objective_prompt(warm: WarmUp, plant: Plant) -> str:
     )
 
 
-def _parse_objective(text: str, horizon: float) -> ObjectiveAnswer:
-    """The answer in `text`, or ValueError saying what to fix (sent back to the LLM)."""
-    import json
-
-    from pydantic import ValidationError
-
-    from metatune.plugins import format_validation_error
-
-    decoder, problems = json.JSONDecoder(), []
-    start = text.find("{")
-    while start != -1:
-        try:
-            value, end = decoder.raw_decode(text, start)
-        except json.JSONDecodeError:
-            start = text.find("{", start + 1)
-            continue
-        try:
-            answer = ObjectiveAnswer.model_validate(value)
-        except ValidationError as exc:
-            problems.append(format_validation_error(exc))
-        else:
-            if answer.targets.settling < horizon:
-                return answer
-            problems.append(f"targets.settling ({answer.targets.settling:g} s) must be below "
-                            f"the horizon ({horizon:g} s)")
-        start = text.find("{", end)
-    raise ValueError(problems[-1] if problems else "no JSON object found in the reply")
-
-
-def targets_from_objective(warm: WarmUp, settings: Any, *, client: Any = None) -> WarmUp:
+def targets_from_objective(warm: WarmUp, settings: Settings, *,
+                           client: LLMClient | None = None) -> WarmUp:
     """`warm` with its targets set by an LLM from the case's objective text.
 
     The answer is validated by pydantic like any LLM output; an invalid one is re-queried
-    with the error, up to `settings.max_requeries` times (then LLMError). `client` is an
-    `LLMClient` (default: one for `settings`, no transcript).
+    with the error, up to `max_requeries` times (then LLMError). `client` defaults to one
+    for `settings` without a transcript; a client given brings its own settings.
     """
-    from metatune.meta.llm.client import LLMClient, LLMConfigError, LLMError
+    from metatune.meta.llm.answer import parse_reply
+    from metatune.meta.llm.client import LLMClient, LLMConfigError
     from metatune.meta.llm.ledger import Ledger
     from metatune.meta.llm.transcript import Transcript
     from metatune.plugins import get_plant
@@ -491,25 +480,17 @@ def targets_from_objective(warm: WarmUp, settings: Any, *, client: Any = None) -
     plant = get_plant(warm.case.plant)
     messages = [{"role": "system", "content": _OBJECTIVE_SYSTEM},
                 {"role": "user", "content": _objective_prompt(warm, plant)}]
-    problem = ""
-    for call in range(1, settings.max_requeries + 2):
-        reply = client.complete(messages, messages, attempt=0, call=call)
-        try:
-            answer = _parse_objective(reply.text, warm.case.horizon)
-        except ValueError as exc:
-            problem = str(exc)
-            messages = [*messages, {"role": "assistant", "content": reply.text},
-                        {"role": "user", "content": f"Your answer could not be used: {problem}. "
-                                                    "Answer again with the JSON object only."}]
-            continue
-        cost = client.ledger.run
-        t = answer.targets
-        note = Note("targets", f"{t.mse:g}, {t.settling:g}, {t.overshoot:g}, {t.effort:g}",
-                    f"from the objective by {settings.model} ({cost.calls} call(s), "
-                    f"${cost.usd:.4f}): {answer.reasoning or 'no reasoning given'}")
-        kept = [n for n in warm.notes if not n.key.startswith("targets")]
-        return WarmUp(case=warm.case.with_changes(targets=t), notes=[*kept, note],
-                      warnings=list(warm.warnings), eigenvalues=warm.eigenvalues,
-                      time_scale=warm.time_scale)
-    raise LLMError("invalid_answer", f"no valid targets in {settings.max_requeries + 1} "
-                   f"answers; the last: {problem}")
+    horizon = {"horizon": warm.case.horizon}
+    answer = client.query(
+        messages, messages, lambda text: parse_reply(text, ObjectiveAnswer, "set of targets",
+                                                     horizon),
+        attempt=0, what="targets")
+    cost = client.ledger.run
+    t = answer.targets
+    note = Note("targets", f"{t.mse:g}, {t.settling:g}, {t.overshoot:g}, {t.effort:g}",
+                f"from the objective by {client.settings.model} ({cost.calls} call(s), "
+                f"${cost.usd:.4f}): {answer.reasoning or 'no reasoning given'}")
+    kept = [n for n in warm.notes if not n.key.startswith("targets")]
+    return WarmUp(case=warm.case.with_changes(targets=t), notes=[*kept, note],
+                  warnings=list(warm.warnings), eigenvalues=warm.eigenvalues,
+                  time_scale=warm.time_scale)

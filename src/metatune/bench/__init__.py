@@ -34,7 +34,7 @@ _EXPORTS: dict[str, str] = {
     "run_bench": "runner",
     "Summary": "summary",
     "paper_results": "summary",
-    "tables": "tables",
+    "tables": "render",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -114,6 +114,10 @@ def run(args: argparse.Namespace) -> int:
     methods = expand_sweeps(parse_methods(text), [parse_sweep(s) for s in args.sweep])
     if args.max_attempts is not None and args.max_attempts < 1:
         raise ValueError(f"--max-attempts must be at least 1 (got {args.max_attempts})")
+    if args.time_budget <= 0:
+        raise ValueError(f"--time-budget must be positive seconds (got {args.time_budget:g})")
+    if args.cost_budget < 0:
+        raise ValueError(f"--cost-budget must be at least 0 dollars (got {args.cost_budget:g})")
     if llm_wanted:
         methods = [_with_llm(m, args) for m in methods]
     executor_options = {k: v for k, v in (("workers", args.workers),
@@ -143,7 +147,7 @@ def _print(report: BenchReport, args: argparse.Namespace) -> None:
     from rich.console import Console
 
     from metatune.bench.figures import write_figures
-    from metatune.bench.tables import tables
+    from metatune.bench.render import tables
 
     width = None  # a terminal's own width; piped output gets room for every column
     if not sys.stdout.isatty() and "COLUMNS" not in os.environ:

@@ -47,8 +47,7 @@ def _cost_distribution(summary: Summary, path: Path, plt) -> Path:
     for ax, case in zip(axes.flat, summary.cases, strict=False):
         data, diverged = [], []
         for m in summary.methods:
-            values = np.array([r["cost"] for r in summary.rows
-                               if r["case_name"] == case and r["method"] == m.label])
+            values = np.array([r["cost"] for r in summary.rows_of(case, m.label)])
             bad = values >= config.COST_PENALTY
             diverged.append(int(bad.sum()))
             data.append(values[~bad])

@@ -151,6 +151,8 @@ def parse_method(text: str) -> MethodSpec:
 
 
 def _spec(name: str, given: Mapping[str, Any]) -> MethodSpec:
+    """Resolve an alias, rename short options and split off the run options."""
+    label = _label(name, given)
     meta, options = name, {}
     if name in ALIASES:
         meta, alias_options = ALIASES[name]
@@ -160,11 +162,11 @@ def _spec(name: str, given: Mapping[str, Any]) -> MethodSpec:
     inner = options.pop("inner", "ga")
     max_attempts = options.pop("max_attempts", None)
     if not isinstance(inner, str):
-        raise ValueError(f"method {name!r}: inner must be an inner optimiser's name")
-    if max_attempts is not None and (not isinstance(max_attempts, int) or max_attempts < 1):
-        raise ValueError(f"method {name!r}: max_attempts must be a positive integer "
+        raise ValueError(f"method {label!r}: inner must be an inner optimiser's name")
+    if max_attempts is not None and (type(max_attempts) is not int or max_attempts < 1):
+        raise ValueError(f"method {label!r}: max_attempts must be a positive integer "
                          f"(got {max_attempts!r})")
-    return MethodSpec(label=_label(name, given), name=name, given=dict(given), meta=meta,
+    return MethodSpec(label=label, name=name, given=dict(given), meta=meta,
                       options=options, inner=inner, max_attempts=max_attempts)
 
 

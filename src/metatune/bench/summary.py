@@ -73,19 +73,22 @@ class Summary:
     """The bench table: cases x methods, from the finished cells' rows."""
 
     def __init__(self, cases: list[str], methods: list[MethodSpec], seeds: list[int],
-                 rows: list[dict[str, Any]]):
+                 rows: list[dict[str, Any]]) -> None:
         self.cases = cases
         self.methods = methods
         self.seeds = seeds
+        labels = [m.label for m in methods]
         self.rows = sorted(rows, key=lambda r: (cases.index(r["case_name"]),
-                                                [m.label for m in methods].index(r["method"]),
-                                                r["seed"]))
+                                                labels.index(r["method"]), r["seed"]))
         self.cells: dict[tuple[str, str], Cell] = {}
         for case in cases:
             for m in methods:
-                mine = [r for r in self.rows if r["case_name"] == case and r["method"] == m.label]
-                if mine:
+                if mine := self.rows_of(case, m.label):
                     self.cells[case, m.label] = self._cell(mine)
+
+    def rows_of(self, case: str, label: str) -> list[dict[str, Any]]:
+        """The finished seeds' rows of one (case, method) cell, in seed order."""
+        return [r for r in self.rows if r["case_name"] == case and r["method"] == label]
 
     @staticmethod
     def _cell(rows: list[dict[str, Any]]) -> Cell:
@@ -100,9 +103,11 @@ class Summary:
 
     @property
     def complete(self) -> bool:
+        """Whether every (case, method, seed) of the grid has its row."""
         return len(self.rows) == len(self.cases) * len(self.methods) * len(self.seeds)
 
     def paper(self, metric: str, case: str, method: MethodSpec) -> Paper | None:
+        """The paper's number for this cell, None where the paper did not publish one."""
         key = method.paper_key()
         if key is None:
             return None
@@ -140,7 +145,7 @@ class Summary:
 
     def best(self, metric: str, case: str | None) -> set[str]:
         """Labels of the best method of a row (case None: the averages row)."""
-        scored = {}
+        scored: dict[str, tuple[float, float]] = {}
         for m in self.methods:
             if case is None:
                 avg = self.average(metric, m)

@@ -43,6 +43,7 @@ class Spending:
         self.usd += attempt.proposal.cost.usd
 
     def status(self) -> BudgetStatus:
+        """Used against caps: what the router and the meta-optimiser's context see."""
         b = self.budget
         return BudgetStatus(
             attempts_used=self.attempts, max_attempts=b.max_attempts,

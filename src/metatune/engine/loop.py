@@ -5,7 +5,7 @@
                -> attempt recorded (journal, memory, budget, observers and hooks)
                -> meta.tell(attempt)
                -> router: stop, or attempt k + 1
-    result:    the attempt whose best ranks highest (Candidate.rank_key)
+    result:    the attempt whose best ranks highest (attempt.best_attempt)
 
 Resuming replays the journal through the same ask/tell calls (without running the inner
 optimiser), then carries on; a deterministic meta-optimiser so ends exactly where the
@@ -24,14 +24,15 @@ from pydantic_core import to_jsonable_python
 
 from metatune import __version__, plugins
 from metatune import config as defaults
-from metatune.attempt import Attempt, Candidate, Cost, Generation, Proposal
+from metatune.attempt import Attempt, Candidate, Cost, Generation, Proposal, best_attempt
 from metatune.case import Case
 from metatune.engine.budget import Budget, Spending
 from metatune.engine.memory import Memory
 from metatune.engine.router import Router, StopReason
-from metatune.engine.run import Run, RunConfig, TuneResult
+from metatune.engine.run import Run, RunConfig, TuneResult, load_config, load_result
 from metatune.inner import InnerOptimizer
 from metatune.meta import Context, MetaOptimizer
+from metatune.sim import Backend
 from metatune.store import RunStore
 
 
@@ -73,7 +74,7 @@ def tune(
     budget: Budget | None = None,
     memory: int = defaults.MEMORY_SIZE,
     inner: str = "ga",
-    backend: str = "auto",
+    backend: Backend = "auto",
     out: str | Path | None = None,
     observer: Observer | None = None,
 ) -> TuneResult:
@@ -92,23 +93,22 @@ def tune(
     if isinstance(meta, MetaOptimizer):
         if options:
             raise ValueError("meta_options only apply when meta is a registered name")
-        method = meta.name or type(meta).__name__
+        method, factory, optimizer = meta.name or type(meta).__name__, None, meta
     else:
-        method = meta
-        factory = plugins.get_meta_optimizer(method)
+        method, factory, optimizer = meta, plugins.get_meta_optimizer(meta), None
     inner_optimizer = plugins.get_inner_optimizer(inner)()
     run_config = RunConfig(
         case=case, method=method, meta_options=to_jsonable_python(options), seed=seed,
         budget=budget or Budget(), memory=memory, inner=inner, backend=backend,
         metatune_version=__version__,
     )
+    # the directory exists before the meta-optimiser is built: an LLM agent journals its
+    # transcript there
     store = RunStore.create(out, run_config) if out is not None else None
-    run_dir = store.path if store else None
-    if isinstance(meta, MetaOptimizer):
-        optimizer = meta
-    else:
+    if optimizer is None:
         try:
-            optimizer = _build(method, factory, case, seed, run_dir, options)
+            optimizer = _build(method, factory, case, seed, store.path if store else None,
+                               options)
         except BaseException:
             if store:
                 store.discard()
@@ -128,10 +128,10 @@ def resume(
     with, when it is not a registered one). A finished run just returns its result.
     """
     store = RunStore.open(run_dir)
-    finished = store.read_result()
+    finished = load_result(store)
     if finished is not None:
-        return TuneResult.model_validate(finished, context=_plant_context(store.config))
-    run_config = RunConfig.model_validate(store.config, context=_plant_context(store.config))
+        return finished
+    run_config = load_config(store)
     journal = store.attempts(repair=True)
     if meta is None:
         try:
@@ -159,21 +159,6 @@ def _build(
         given = ", ".join(sorted(options)) or "none"
         raise ValueError(f"meta-optimiser {method!r} rejected its options ({given}): {exc}") \
             from exc
-
-
-def _plant_context(config: dict[str, Any]) -> dict[str, Any]:
-    """Validation context that checks a stored case against its (registered) plant."""
-    case = config.get("case")
-    name = case.get("plant") if isinstance(case, dict) else None
-    if not isinstance(name, str):
-        return {}
-    try:
-        return {"plant": plugins.get_plant(name)}
-    except plugins.UnknownNameError as exc:
-        raise plugins.UnknownNameError(
-            f"the run's case uses plant {name!r}, which is not registered here ({exc}); "
-            f"install the plugin that provides it"
-        ) from None
 
 
 class _Loop:
@@ -239,10 +224,10 @@ class _Loop:
                                 proposal.config.model_dump())
             raise ResumeError(f"cannot resume: on replay the meta-optimiser proposed a "
                               f"different config for {where} ({diff}). {_NOT_REPRODUCED}")
-        if self._seed(proposal) != recorded.seed:
-            raise ResumeError(f"cannot resume: on replay {where} gets seed "
-                              f"{self._seed(proposal)}, the journal has {recorded.seed}. "
-                              f"{_NOT_REPRODUCED}")
+        seed = self._seed(proposal)
+        if seed != recorded.seed:
+            raise ResumeError(f"cannot resume: on replay {where} gets seed {seed}, the "
+                              f"journal has {recorded.seed}. {_NOT_REPRODUCED}")
         self._record(recorded)
         self.meta.tell(recorded)
 
@@ -253,7 +238,7 @@ class _Loop:
         self.observer.attempt_started(index, proposal)
         result = self.inner.run(
             self.config.case, proposal.config, seed=seed,
-            deadline=self.spending.deadline(clock), backend=self.config.backend,  # type: ignore[arg-type]
+            deadline=self.spending.deadline(clock), backend=self.config.backend,
             on_generation=lambda generation: self.observer.generation_done(index, generation),
         )
         ended = time.monotonic()
@@ -273,10 +258,7 @@ class _Loop:
         self.spending.record(attempt)
 
     def _best(self) -> Candidate | None:
-        return self.history[self._best_index()].best if self.history else None
-
-    def _best_index(self) -> int:
-        return min(range(len(self.history)), key=lambda i: self.history[i].best.rank_key())
+        return best_attempt(self.history).best if self.history else None
 
     def _run(self) -> Run:
         return Run(self.config, self.store.path if self.store else None, tuple(self.history))
@@ -285,21 +267,18 @@ class _Loop:
         if not self.history:
             raise RuntimeError(f"meta-optimiser {self.config.method!r} proposed nothing, so "
                                f"the run has no attempt to report")
-        best = self._best_index()
-        cost = Cost()
-        for attempt in self.history:
-            cost = cost + attempt.proposal.cost
+        best = best_attempt(self.history)
         result = TuneResult(
             case=self.config.case,
             method=self.config.method,
             seed=self.config.seed,
             attempts=self.history,
-            best_attempt=best + 1,
-            best=self.history[best].best,
+            best_attempt=best.index,
+            best=best.best,
             stop_reason=reason,
             total_nfe=sum(a.result.nfe for a in self.history),
             total_seconds=self.spending.seconds,
-            cost=cost,
+            cost=sum((a.proposal.cost for a in self.history), Cost()),
             run_dir=self.store.path if self.store else None,
         )
         if self.store:

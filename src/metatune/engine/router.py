@@ -10,7 +10,7 @@ from metatune.meta._base import BudgetStatus
 StopReason = Literal["max_attempts", "time_budget", "cost_budget", "targets_met", "meta_done"]
 
 #: What each stop reason means, for people.
-STOP_REASONS: dict[str, str] = {
+STOP_REASONS: dict[StopReason, str] = {
     "max_attempts": "attempts exhausted",
     "time_budget": "time budget spent",
     "cost_budget": "cost budget spent",
@@ -29,6 +29,8 @@ class Router:
     def stop_reason(
         self, status: BudgetStatus, best: Candidate | None, *, meta_done: bool = False
     ) -> StopReason | None:
+        """Why the run stops before its next attempt, given the budget used, the best
+        candidate so far and whether the meta-optimiser declined to propose; None: go on."""
         if status.max_attempts is not None and status.attempts_used >= status.max_attempts:
             return "max_attempts"
         if status.max_seconds is not None and status.seconds_used >= status.max_seconds:

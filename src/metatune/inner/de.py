@@ -1,4 +1,4 @@
-"""Differential evolution on the gains: the direct baseline with no meta level worth having.
+"""Differential evolution on the gains: the direct baseline, with no meta level.
 
 scipy's `differential_evolution` searches (Kp, Ki, Kd) within the config's bounds for
 `config.generations` generations, each generation one vectorised batch through
@@ -20,9 +20,10 @@ the entry of the objective: the batch after a stop condition is never simulated.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import differential_evolution
+from scipy.optimize import OptimizeResult, differential_evolution
 
 from metatune import config as defaults
 from metatune.attempt import Candidate, Generation, InnerResult, StopReason
@@ -30,6 +31,17 @@ from metatune.case import Case, GAConfig
 from metatune.inner._base import GenerationCallback, InnerOptimizer
 from metatune.inner._population import Batch, record, summarise
 from metatune.sim import Backend, evaluate
+
+
+@dataclass
+class _Progress:
+    """What one run has seen so far, shared by the objective and scipy's callback."""
+
+    nfe: int = 0
+    generations: int = 0  # completed after the initial population
+    best: Candidate | None = None  # lowest rank key over every simulated candidate
+    pop: Batch | None = None  # scipy's current population
+    trials: Batch | None = None  # the last batch simulated
 
 
 class _Stop(Exception):
@@ -73,44 +85,45 @@ class DifferentialEvolution(InnerOptimizer):
         # level; scipy's own draws come from a sibling stream, not the same numbers again.
         init = np.random.default_rng(seed).uniform(low, high, size=(size, 3))
 
-        state: dict = {"nfe": 0, "best": None, "pop": None, "trials": None, "done": 0}
+        run = _Progress()
         curve: list[Generation] = []
 
         def population(gains: np.ndarray) -> Batch:
             """scipy's population after a generation: rows of the previous population and
             of the last trial batch, looked up by their gains (never re-simulated)."""
-            pool = Batch.join(state["pop"], np.arange(len(state["pop"].gains)), state["trials"])
+            assert run.pop is not None and run.trials is not None
+            pool = Batch.join(run.pop, np.arange(len(run.pop.gains)), run.trials)
             where = {g.tobytes(): i for i, g in enumerate(pool.gains)}
             return pool.take(np.array([where[g.tobytes()] for g in np.ascontiguousarray(gains)]))
 
         def objective(x: np.ndarray) -> np.ndarray:
-            if state["nfe"]:
-                best: Candidate = state["best"]
-                if best.score >= 100.0:
+            if run.best is not None:
+                if run.best.score >= 100.0:
                     raise _Stop("targets_met")
                 if deadline is not None and time.monotonic() >= deadline:
                     raise _Stop("deadline")
             gains = np.ascontiguousarray(np.atleast_2d(x).T, dtype=np.float64)
             batch = Batch(gains, evaluate(case, gains, backend=backend), case, weights)
-            state["nfe"] += len(gains)
-            state["trials"] = batch
+            run.nfe += len(gains)
+            run.trials = batch
             top = batch.candidate(batch.ranked_best())
-            if state["best"] is None or top.rank_key() < state["best"].rank_key():
-                state["best"] = top
-            if state["pop"] is None:  # the initial population, before any callback
-                state["pop"] = batch
-                emit(0)
+            if run.best is None or top.rank_key() < run.best.rank_key():
+                run.best = top
+            if run.pop is None:  # the initial population, before any callback
+                advance(batch)
             return batch.fitness
 
-        def emit(generation: int) -> None:
-            curve.append(record(generation, state["nfe"], state["pop"]))
+        def advance(pop: Batch) -> None:
+            """`pop` is the current population: record its point of the curve."""
+            run.pop = pop
+            curve.append(record(run.generations, run.nfe, pop))
             if on_generation:
                 on_generation(curve[-1])
 
-        def callback(intermediate_result) -> None:
-            state["done"] += 1
-            state["pop"] = population(intermediate_result.population)
-            emit(state["done"])
+        # scipy hands the callback its OptimizeResult only under this parameter name
+        def callback(intermediate_result: OptimizeResult) -> None:
+            run.generations += 1
+            advance(population(intermediate_result.population))
 
         stop: StopReason = "generations"
         try:
@@ -132,10 +145,11 @@ class DifferentialEvolution(InnerOptimizer):
             )
         except _Stop as exc:
             stop = exc.reason
-        if state["best"].score >= 100.0:
+        assert run.pop is not None and run.best is not None  # the initial batch always runs
+        if run.best.score >= 100.0:
             stop = "targets_met"
         return summarise(
-            state["pop"], state["best"], low=low, high=high, nfe=state["nfe"],
-            seconds=time.perf_counter() - start, generations=state["done"], curve=curve,
+            run.pop, run.best, low=low, high=high, nfe=run.nfe,
+            seconds=time.perf_counter() - start, generations=run.generations, curve=curve,
             stop=stop,
         )

@@ -18,7 +18,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
-from metatune.attempt import Attempt, Proposal
+from metatune.attempt import Attempt, Proposal, best_attempt
 from metatune.case import Case
 
 
@@ -48,7 +48,11 @@ class BudgetStatus:
 
 @dataclass(frozen=True)
 class Context:
-    """What a meta-optimiser sees before attempt `attempt`."""
+    """What a meta-optimiser sees before attempt `attempt` (1-based).
+
+    `memory` is the engine's Memory(B), the last B attempts (what an LLM prompt spells
+    out); `history` is every attempt of the run; `seed` is the run seed.
+    """
 
     case: Case
     attempt: int
@@ -60,9 +64,7 @@ class Context:
     @property
     def best(self) -> Attempt | None:
         """The best attempt so far (Candidate.rank_key of its best), if any."""
-        if not self.history:
-            return None
-        return min(self.history, key=lambda a: a.best.rank_key())
+        return best_attempt(self.history) if self.history else None
 
 
 class MetaOptimizer(ABC):

@@ -87,7 +87,6 @@ class CascadeOptimizer(MetaOptimizer):
         if population < defaults.CASCADE_PARENTS:
             raise ValueError(f"cascade population must be at least {defaults.CASCADE_PARENTS} "
                              f"(got {population})")
-        self.case = case
         self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0,)))
         ranges = [defaults.CASCADE_WEIGHT_RANGE] * len(METRIC_NAMES) + [
             defaults.CASCADE_UPPER_BOUNDS[g] for g in GAIN_NAMES

@@ -20,7 +20,7 @@ from metatune.meta._base import Context, MetaOptimizer
 
 Preset = Literal["regular", "manual"]
 
-PRESETS: dict[str, tuple[GAConfig, str]] = {
+PRESETS: dict[Preset, tuple[GAConfig, str]] = {
     "regular": (
         GAConfig.manual_init(generations=defaults.REGULAR_GENERATIONS),
         "the paper's Regular GA",
@@ -62,18 +62,18 @@ class FixedOptimizer(MetaOptimizer):
     ) -> None:
         options = FixedOptions(preset=preset, config=config, attempts=attempts)  # type: ignore[arg-type]
         if options.config is not None:
-            self.config, label = options.config, "a given GA config"
+            self.config, source = options.config, "a given GA config"
         else:
-            self.config, label = PRESETS[options.preset or "regular"]
+            self.config, source = PRESETS[options.preset or "regular"]
         self.attempts = options.attempts
         c = self.config
         bounds = ", ".join(
-            f"{label} [{b.low:g}, {b.high:g}]"
-            for label, b in (("Kp", c.bounds.kp), ("Ki", c.bounds.ki), ("Kd", c.bounds.kd))
+            f"{gain} [{b.low:g}, {b.high:g}]"
+            for gain, b in (("Kp", c.bounds.kp), ("Ki", c.bounds.ki), ("Kd", c.bounds.kd))
         )
         weights = "/".join(f"{w:g}" for w in c.weights.as_tuple())
         self._description = (
-            f"fixed: {label}, pop {c.population} x gen {c.generations}, "
+            f"fixed: {source}, pop {c.population} x gen {c.generations}, "
             f"weights {weights}, {bounds}"
         )
 

@@ -252,6 +252,8 @@ class RulesOptimizer(MetaOptimizer):
         return context.history[-self.buffer:]
 
     def ask(self, context: Context) -> Proposal:
+        """The manual initialisation first; then the rules applied to the last attempt in
+        the window, each rule that fired named in the reasoning."""
         window = self.window(context)
         targets = context.case.targets.as_tuple()
         if not window:
@@ -269,7 +271,8 @@ class RulesOptimizer(MetaOptimizer):
             factors, raised = raise_failing(factors, best.metrics.targeted(), targets)
             lines.append("[raise] " + "; ".join(raised) if raised else "all targets met")
             failing = set() if l_improved else persistent_failures(window, targets)
-            moves = escape_moves(failing, best.metrics.targeted()[3] <= targets[3])
+            effort_ok = best.metrics.passes(context.case.targets)["effort"]
+            moves = escape_moves(failing, effort_ok)
             if moves:
                 lines.append(f"{', '.join(sorted(failing))} failed again with L stagnating: "
                              "local-minimum escape")
@@ -286,9 +289,7 @@ class RulesOptimizer(MetaOptimizer):
     def _first(self, targets: Sequence[float]) -> Proposal:
         """The paper's manual initialisation, its equal weights made scale-aware."""
         start = GAConfig.manual_init()
-        proposal = GAConfig(weights=scale_aware_weights([1.0] * 4, targets),
-                            population=start.population, generations=start.generations,
-                            bounds=start.bounds)
+        proposal = start.model_copy(update={"weights": scale_aware_weights([1.0] * 4, targets)})
         return Proposal(config=proposal, source=self.name, reasoning=(
             f"manual initialisation (pop {start.population}, gen {start.generations}, "
             "wide bounds), equal scale-aware weights w_i = 1/target_i^2"))

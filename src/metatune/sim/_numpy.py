@@ -48,7 +48,7 @@ def run(s: Setup, gains: np.ndarray, record: bool = False) -> tuple[np.ndarray, 
     if record:
         ys, us, xs = np.empty((steps, n)), np.empty((steps, n)), np.empty((steps, ns, n))
 
-    all_alive = True  # while no candidate has diverged, the masks below are not needed
+    live: np.ndarray | None = None  # the alive mask, once some candidate has diverged
     entry = neg_s0 = e0
     with np.errstate(all="ignore"):
         for k in range(steps):
@@ -61,55 +61,34 @@ def run(s: Setup, gains: np.ndarray, record: bool = False) -> tuple[np.ndarray, 
             dx = f(k * dt, x, u_vec, p)
             for i in range(ns):
                 x_next[i] = x[i] + dt * dx[i]
-            if all_alive and np.abs(x_next).max() <= config.STATE_LIMIT:  # NaN fails too
-                # fast path, the same arithmetic as the masked one below: nobody diverged
-                x, x_next = x_next, x
-                y = x[s.output]
-                err = y - r
-                abs_err = np.abs(err)
-                if k == 0:
-                    e0 = abs_err
-                    s0 = np.sign(err)
-                    entry = config.OVERSHOOT_ENTRY * e0
-                    neg_s0 = -s0
-                sse = sse + err * err
-                effort = effort + np.abs(v)
-                last_out = np.where(abs_err > s.band, k, last_out)
-                entered |= abs_err < entry
-                opposite = entered & (np.sign(err) == neg_s0)
-                peak = np.where(opposite, np.maximum(peak, abs_err), peak)
-                if span != 0 and k90.min() < 0:  # k90 reached implies k10 reached
-                    progress = (y - y_init) / span
-                    k10 = np.where((k10 < 0) & (progress >= 0.1), k, k10)
-                    k90 = np.where((k90 < 0) & (progress >= 0.9), k, k90)
-                if k >= tail_from:
-                    tail_sum = tail_sum + y
-                if record:
-                    ys[k], us[k], xs[k] = y, v, x
-                e_prev = e
-                continue
-            all_alive = False
-            bad = ~(np.abs(x_next) <= config.STATE_LIMIT).all(axis=0)  # also catches NaN
-            died = np.where(alive & bad, k, died)
-            alive &= ~bad
-            x = np.where(alive, x_next, x)
+            if live is None and np.abs(x_next).max() <= config.STATE_LIMIT:  # NaN fails too
+                x, x_next = x_next, x  # nobody diverged: no masks needed (the common case)
+            else:
+                bad = ~(np.abs(x_next) <= config.STATE_LIMIT).all(axis=0)
+                died = np.where(alive & bad, k, died)
+                alive &= ~bad
+                live = alive
+                x = np.where(alive, x_next, x)
             y = x[s.output]
             err = y - r
+            abs_err = np.abs(err)
             if k == 0:
-                e0 = np.abs(err)
+                e0 = abs_err
                 s0 = np.sign(err)
-            sse = np.where(alive, sse + err * err, sse)
-            effort = np.where(alive, effort + np.abs(v), effort)
-            last_out = np.where(alive & (np.abs(err) > s.band), k, last_out)
-            entered |= alive & (np.abs(err) < config.OVERSHOOT_ENTRY * e0)
-            opposite = alive & entered & (np.sign(err) == -s0)
-            peak = np.where(opposite, np.maximum(peak, np.abs(err)), peak)
-            if span != 0:
+                entry = config.OVERSHOOT_ENTRY * e0
+                neg_s0 = -s0
+            sse = _keep(sse + err * err, sse, live)
+            effort = _keep(effort + np.abs(v), effort, live)
+            last_out = np.where(_only(abs_err > s.band, live), k, last_out)
+            entered |= _only(abs_err < entry, live)
+            opposite = entered & (np.sign(err) == neg_s0)
+            peak = np.where(_only(opposite, live), np.maximum(peak, abs_err), peak)
+            if span != 0 and k90.min() < 0:  # k90 reached implies k10 reached
                 progress = (y - y_init) / span
-                k10 = np.where(alive & (k10 < 0) & (progress >= 0.1), k, k10)
-                k90 = np.where(alive & (k90 < 0) & (progress >= 0.9), k, k90)
+                k10 = np.where(_only((k10 < 0) & (progress >= 0.1), live), k, k10)
+                k90 = np.where(_only((k90 < 0) & (progress >= 0.9), live), k, k90)
             if k >= tail_from:
-                tail_sum = np.where(alive, tail_sum + y, tail_sum)
+                tail_sum = _keep(tail_sum + y, tail_sum, live)
             if record:
                 ys[k], us[k], xs[k] = y, v, x
             e_prev = e
@@ -132,3 +111,13 @@ def run(s: Setup, gains: np.ndarray, record: bool = False) -> tuple[np.ndarray, 
     if record:
         signals = {"t": np.arange(steps) * dt, "y": ys, "u": us, "x": xs, "steps": died}
     return out, signals
+
+
+def _keep(new: np.ndarray, old: np.ndarray, live: np.ndarray | None) -> np.ndarray:
+    """`new` for the candidates still alive (all of them when `live` is None), else `old`."""
+    return new if live is None else np.where(live, new, old)
+
+
+def _only(condition: np.ndarray, live: np.ndarray | None) -> np.ndarray:
+    """`condition`, and false for diverged candidates."""
+    return condition if live is None else condition & live

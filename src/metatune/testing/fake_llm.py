@@ -254,7 +254,11 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
     if args.script:
-        fake = FakeLLM(json.loads(args.script.read_text()), port=args.port)
+        try:
+            fake = FakeLLM(json.loads(args.script.read_text(encoding="utf-8")), port=args.port)
+        except (OSError, ValueError) as exc:  # unreadable, not JSON, or not a list of steps
+            print(f"fake_llm: --script {args.script}: {exc}", file=sys.stderr)
+            return 2
     else:
         fake = FakeLLM(policy=RulesPolicy(args.case, seed=args.seed), port=args.port)
     with fake:

@@ -1,6 +1,7 @@
 """GA-Agent: the LLM meta-optimiser (prompts, client, ledger, transcript and replay).
 
-Nothing here imports litellm until a call is made.
+Nothing here imports litellm (seconds of import time) until it is needed: for a call,
+or to ask which key variable a provider metatune does not list needs.
 """
 
 from metatune.meta.llm.agent import LLMAgent

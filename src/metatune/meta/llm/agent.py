@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import logging
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 from metatune import config
 from metatune.attempt import Attempt, Cost, Proposal
@@ -36,6 +36,7 @@ from metatune.meta.llm.client import (
 from metatune.meta.llm.ledger import Ledger
 from metatune.meta.llm.prompts import (
     CONTEXTS,
+    FEEDBACKS,
     FORMATS,
     Feedback,
     PromptContext,
@@ -49,7 +50,7 @@ from metatune.meta.llm.transcript import FILENAME, Recording, Transcript
 log = logging.getLogger("metatune")
 
 Init = Literal["manual", "llm", "best-of-2"]
-INITS = ("manual", "llm", "best-of-2")
+INITS: tuple[str, ...] = get_args(Init)
 #: Options a replay takes from the recorded run unless given: they shape the prompts.
 REPLAYED = ("prompt_format", "context", "init", "feedback", "buffer", "temperature",
             "max_retries", "max_requeries")
@@ -108,11 +109,12 @@ class LLMAgent(MetaOptimizer):
         _choice("prompt_format", self.prompt_format, FORMATS)
         _choice("context", self.context, CONTEXTS)
         _choice("init", self.init, INITS)
-        _choice("feedback", self.feedback, ("paper", "rich"))
+        _choice("feedback", self.feedback, FEEDBACKS)
         _choice("fallback", fallback, ("rules", None))  # type: ignore[arg-type]
         if self.buffer is not None and (isinstance(self.buffer, bool)
                                         or not isinstance(self.buffer, int) or self.buffer < 1):
-            raise ValueError(f"buffer must be a whole number of attempts >= 1, got {buffer!r}")
+            raise ValueError("buffer must be a whole number of attempts >= 1, got "
+                             f"{self.buffer!r}")
         self.case = case
         self.settings = Settings(
             model=model or (recorded and recorded.model) or config.LLM_MODEL,
@@ -137,8 +139,9 @@ class LLMAgent(MetaOptimizer):
         problem = None if replay is not None else self.settings.problem()
         if problem is not None:
             if fallback != "rules":
-                raise LLMConfigError(f"--meta llm: {problem}; or add --fallback rules to run "
-                                     "on the offline rules agent instead")
+                raise LLMConfigError(f"--meta llm: {problem}, or --replay RUN_DIR to re-run a "
+                                     "recorded study; or add --fallback rules to run on the "
+                                     "offline rules agent instead")
             self.disabled = f"no LLM configured ({problem})"
             log.warning("llm: %s: every attempt runs on the rules agent (--fallback rules)",
                         self.disabled)

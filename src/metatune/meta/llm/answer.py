@@ -1,17 +1,18 @@
 """What the LLM must answer: a GA config plus its reasoning, found in free text and validated.
 
 LLM output is data. It is parsed as JSON (bare, in a ```json fence, or embedded in prose),
-validated by pydantic against `GAConfig` and never executed. A validation failure becomes
-a message the client appends to a re-query, naming each field that is wrong.
+validated by a pydantic model (`Answer`, a `GAConfig` with reasoning; the warm-up's
+targets use the same path) and never executed. A validation failure becomes a message the
+client appends to a re-query, naming each field that is wrong.
 """
 
 from __future__ import annotations
 
 import json
 import re
-from typing import Any
+from typing import Any, TypeVar
 
-from pydantic import Field, ValidationError
+from pydantic import BaseModel, Field, ValidationError
 
 from metatune import config
 from metatune.case import GAIN_NAMES, METRIC_NAMES, GAConfig
@@ -21,6 +22,8 @@ from metatune.plugins import format_validation_error
 POPULATION_MIN = 2
 GENERATIONS_MIN = 1
 _FENCE = re.compile(r"```(?:json|JSON)?\s*\n?(.*?)```", re.DOTALL)
+
+M = TypeVar("M", bound=BaseModel)
 
 
 class Answer(GAConfig):
@@ -33,10 +36,11 @@ class Answer(GAConfig):
 
 
 class AnswerError(ValueError):
-    """The answer holds no valid GA config; the message says what to fix."""
+    """The reply holds no valid answer; the message says what to fix (it goes back to the
+    LLM in the re-query)."""
 
 
-def _objects(text: str) -> list[Any]:
+def _json_values(text: str) -> list[Any]:
     """JSON values found in `text`: fenced blocks first, then the whole text, then any {...}."""
     found: list[Any] = []
     for block in _FENCE.findall(text):
@@ -63,21 +67,31 @@ def _objects(text: str) -> list[Any]:
     return found
 
 
-def parse_answer(text: str) -> Answer:
-    """The Answer in an LLM reply, or AnswerError naming what is missing or invalid."""
+def parse_reply(text: str, model: type[M], what: str,
+                context: dict[str, Any] | None = None) -> M:
+    """The `model` in an LLM reply, or AnswerError naming what is missing or invalid.
+
+    `what` names the model in the error ("configuration"); `context` goes to pydantic's
+    validators (the warm-up's horizon, say).
+    """
     if not text.strip():
         raise AnswerError("the reply was empty; answer with the JSON object only")
-    objects = [o for o in _objects(text) if isinstance(o, dict)]
+    objects = [o for o in _json_values(text) if isinstance(o, dict)]
     if not objects:
         raise AnswerError("no JSON object found in the reply; answer with the JSON object only")
     # The last object is the answer when a model echoes the schema or thinks aloud first.
     errors = []
     for obj in reversed(objects):
         try:
-            return Answer.model_validate(obj)
+            return model.model_validate(obj, context=context)
         except ValidationError as exc:
             errors.append(format_validation_error(exc))
-    raise AnswerError(f"the JSON object is not a valid configuration: {errors[0]}")
+    raise AnswerError(f"the JSON object is not a valid {what}: {errors[0]}")
+
+
+def parse_answer(text: str) -> Answer:
+    """The Answer (GA config and reasoning) in an LLM reply, or AnswerError."""
+    return parse_reply(text, Answer, "configuration")
 
 
 def schema_example() -> str:

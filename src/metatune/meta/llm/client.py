@@ -7,9 +7,10 @@ each try is in the transcript and the backoff is testable. Rate limits, server e
 timeouts and an unreachable server are retried with exponential backoff; the rest (a bad
 key, an unknown model, a prompt too long) fail at once with a message saying what to fix.
 
-An answer that is not a valid GA config is re-queried with the validation error appended,
-up to `max_requeries` times. Requests are answered from recordings first (the run's own
-transcript on resume, then a `replay` transcript, which must hold every request).
+An answer that does not validate (a GA config for the agent, targets for the warm-up) is
+re-queried with the validation error appended, up to `max_requeries` times. Requests are
+answered from recordings first (the run's own transcript on resume, then a `replay`
+transcript, which must hold every request).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any
+from typing import Any, TypeVar
 
 from metatune import config
 from metatune.meta.llm.answer import Answer, AnswerError, parse_answer
@@ -33,7 +34,10 @@ from metatune.meta.llm.transcript import (
     redact,
     request_key,
     safe_url,
+    url_secrets,
 )
+
+T = TypeVar("T")
 
 #: API key variables of common providers (litellm knows the rest).
 PROVIDER_KEYS: dict[str, str | None] = {
@@ -120,6 +124,15 @@ class Settings:
         missing = load_litellm().validate_environment(model=self.model)["missing_keys"]
         return missing[0] if missing else None
 
+    def secrets(self) -> list[str]:
+        """What must never be written: the key sent, the key litellm reads from the provider's
+        variable by itself (so it never passes through `api_key`), and the credentials in
+        `api_base`."""
+        var = self.key_variable()
+        found = [self.api_key(), os.environ.get(var) if var else None,
+                 *url_secrets(self.api_base)]
+        return [s for s in found if s and s != NO_KEY]
+
     def api_key(self) -> str | None:
         """The key to send: the named variable's, else litellm's default lookup (None), or a
         placeholder for a keyless local server."""
@@ -141,7 +154,7 @@ class Settings:
         if var and not os.environ.get(var):
             return (f"no API key for model {self.model!r}: set {var} in the environment, or "
                     "pass --api-base URL for a local OpenAI-compatible server (Ollama, vLLM, "
-                    "llama.cpp), or --replay RUN_DIR to re-run a recorded study")
+                    "llama.cpp)")
         return None
 
 
@@ -158,8 +171,8 @@ def classify(exc: Exception, settings: Settings) -> LLMError:
     litellm = load_litellm()
     s, where = settings, settings.where
     first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-    detail = redact(_PREFIXES.sub("", first), [settings.api_key() or ""])
-    var = s.api_key_env or PROVIDER_KEYS.get(s.provider) or "the provider's API key variable"
+    detail = redact(_PREFIXES.sub("", first), settings.secrets())
+    var = s.key_variable() or "the provider's API key variable"
     if isinstance(exc, litellm.Timeout):
         return LLMError("timeout", f"no answer from {where} within {s.timeout:g} s; raise the "
                         "timeout or check the server", retryable=True)
@@ -211,13 +224,21 @@ class LLMClient:
         return {"temperature": self.settings.temperature}
 
     def propose(self, prompt: Prompt, *, attempt: int) -> Answer:
-        """A valid Answer to `prompt`, re-querying invalid answers; LLMError if none comes."""
-        messages, keyed = prompt.messages(), prompt.key_messages()
+        """A valid Answer (GA config and reasoning) to `prompt`; LLMError if none comes."""
+        return self.query(prompt.messages(), prompt.key_messages(), parse_answer,
+                          attempt=attempt, what="configuration")
+
+    def query(self, messages: list[dict[str, str]], keyed: list[dict[str, str]],
+              parse: Callable[[str], T], *, attempt: int, what: str) -> T:
+        """`parse` of the first reply it accepts. A reply it refuses (AnswerError) is sent
+        back with the error, up to `max_requeries` times; then LLMError naming `what` was
+        asked for. `keyed` is `messages` as the replay key sees them (volatile values
+        masked)."""
         problem = ""
         for call in range(1, self.settings.max_requeries + 2):
             reply = self.complete(messages, keyed, attempt=attempt, call=call)
             try:
-                return parse_answer(reply.text)
+                return parse(reply.text)
             except AnswerError as exc:
                 problem = str(exc)
             if reply.source != "resume":
@@ -228,7 +249,7 @@ class LLMClient:
             turn = [{"role": "assistant", "content": reply.text},
                     {"role": "user", "content": again}]
             messages, keyed = messages + turn, keyed + turn
-        raise LLMError("invalid_answer", f"no valid configuration in "
+        raise LLMError("invalid_answer", f"no valid {what} in "
                        f"{self.settings.max_requeries + 1} answers; the last: {problem}")
 
     def complete(self, messages: list[dict[str, str]], keyed: list[dict[str, str]], *,

@@ -1,43 +1,49 @@
 """GA-Agent's prompts: the system prompt, the user prompt, and the feedback it carries.
 
-The content is built once, as a small tree of sections, fields, rules, tables and verbatim
-blocks, and then rendered in one of four formats (the paper's prompt ablation):
+What the prompts say is written here once, as sections of the document tree in layout.py,
+which renders it in any of the paper's four formats with the same information in each.
+The system prompt (`system_sections`) is the role, the two costs, the decision rules with
+citable ids, the budgets and the answer's schema; it is the same for every attempt and
+case. The user prompt (`user_sections`) is built from a `Situation`: a header (two
+context variants: ``blind``, GA-Agent, targets and numbers only; ``aware``, GA-Agent+,
+with the case's name, description and objective), the targets, the current config, and,
+after the first attempt, the feedback on each attempt in memory, the trend, the budgets
+and the recommended strategy.
 
-- ``markdown`` (default): headers, bold labels, bullet lists, pipe tables with ⚠ flags;
-- ``prose``: paragraphs of plain sentences, no markup;
-- ``xml``: semantic elements with attributes (a well-formed document);
-- ``enumerated``: a decimal outline (1. / 1.1. / 1.1.1.) whose items can be cited.
+Wall-clock values (seconds, the time budget) are volatile nodes: masked, they drop out of
+the replay key (see layout.py and transcript.py).
 
-Because every format renders the same tree, every format carries the same information.
-Two context variants change only the user prompt's header: ``blind`` (GA-Agent: targets
-and numbers only) and ``aware`` (GA-Agent+: the case's name, description and objective).
-
-Values that depend on the wall clock (seconds, the time budget) are marked volatile: the
-prompt is also rendered with them masked, and that masked text keys the transcript, so a
-recorded run replays even though its GA runs take a different time.
+Written in our own words after the paper's listings; do not paste the paper's text.
 """
 
 from __future__ import annotations
 
 import math
-import re
-from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal, Union
-from xml.sax.saxutils import escape, quoteattr
+from typing import Literal, get_args
 
 from metatune import config
 from metatune.attempt import Attempt, GainStats
 from metatune.case import GAIN_NAMES, METRIC_NAMES, Case, GAConfig
 from metatune.meta._base import BudgetStatus
 from metatune.meta.llm.answer import schema_example
+from metatune.meta.llm.layout import (
+    FORMATS,  # noqa: F401 (re-exported beside the other prompt options)
+    Item,
+    Node,
+    PromptFormat,
+    Rule,
+    Section,
+    Table,
+    Text,
+    Verbatim,
+    render,
+)
 
-PromptFormat = Literal["markdown", "prose", "xml", "enumerated"]
 PromptContext = Literal["blind", "aware"]
 Feedback = Literal["paper", "rich"]
-FORMATS: tuple[str, ...] = ("markdown", "prose", "xml", "enumerated")
-CONTEXTS: tuple[str, ...] = ("blind", "aware")
-MASK = "~"
+CONTEXTS: tuple[str, ...] = get_args(PromptContext)
+FEEDBACKS: tuple[str, ...] = get_args(Feedback)
 
 _GAIN_LABEL = {"kp": "Kp", "ki": "Ki", "kd": "Kd"}
 _METRIC_LABEL = {
@@ -46,228 +52,6 @@ _METRIC_LABEL = {
     "steady_state_error": "Steady-state error",
 }
 _METRIC_UNIT = {"settling": " s", "overshoot": " %", "rise_time": " s"}
-
-
-# --------------------------------------------------------------------------- the tree
-
-
-@dataclass(frozen=True)
-class Text:
-    """A sentence."""
-
-    text: str
-    volatile: bool = False
-
-
-@dataclass(frozen=True)
-class Rule:
-    """A decision rule, citable by its id."""
-
-    id: str
-    text: str
-
-
-@dataclass(frozen=True)
-class Item:
-    """A labelled value; `name` is its XML element."""
-
-    name: str
-    label: str
-    value: str
-    volatile: bool = False
-    emphasis: bool = False
-
-
-@dataclass(frozen=True)
-class Table:
-    """Rows of named values; `flags` holds a diagnostic note per row ("" for none)."""
-
-    name: str
-    columns: tuple[tuple[str, str], ...]  # (XML attribute, header label); the first keys the row
-    rows: tuple[tuple[str, ...], ...]
-    flags: tuple[str, ...] = ()
-
-    def pairs(self) -> list[tuple[tuple[str, ...], str]]:
-        """(row, flag) for each row."""
-        return list(zip(self.rows, self.flags or ("",) * len(self.rows), strict=True))
-
-
-@dataclass(frozen=True)
-class Verbatim:
-    """Text reproduced as is: the JSON schema, a previous reasoning."""
-
-    name: str
-    label: str
-    text: str
-    code: bool = False
-
-
-@dataclass(frozen=True)
-class Section:
-    name: str
-    title: str
-    children: tuple[Node, ...] = ()
-    attrs: tuple[tuple[str, str], ...] = ()
-
-
-Node = Union[Text, Rule, Item, Table, Verbatim, Section]  # noqa: UP007 (runtime alias, py3.10)
-
-
-# --------------------------------------------------------------------------- renderers
-
-
-def _value(node: Text | Item, masked: bool) -> str:
-    text = node.text if isinstance(node, Text) else node.value
-    return MASK if masked and node.volatile else text
-
-
-def _sentence(text: str) -> str:
-    text = text.strip()
-    return text if text.endswith((".", "!", "?", ":")) else text + "."
-
-
-def _md(node: Node, depth: int, masked: bool) -> list[str]:
-    if isinstance(node, Section):
-        head = f"{'#' * (depth + 2)} {node.title}" if depth < 2 else f"**{node.title}**"
-        out = [head, ""]
-        for child in node.children:
-            out += _md(child, depth + 1, masked)
-        return [*out, ""] if out[-1] != "" else out
-    if isinstance(node, Text):
-        return ["", _value(node, masked), ""]
-    if isinstance(node, Rule):
-        return [f"- **{node.id}:** {node.text}"]
-    if isinstance(node, Item):
-        value = _value(node, masked)
-        return [f"- **{node.label}:** " + (f"**{value}**" if node.emphasis else value)]
-    if isinstance(node, Table):
-        labels = [label for _, label in node.columns]
-        out = ["", "| " + " | ".join(labels) + " |", "|" + "---|" * len(labels)]
-        for row, flag in node.pairs():
-            cells = list(row)
-            if flag:
-                cells[0] = f"{cells[0]} ⚠"
-            out.append("| " + " | ".join(cells) + " |")
-        out.append("")
-        notes = [f"⚠ **{row[0]}:** {flag}" for row, flag in node.pairs() if flag]
-        return out + notes + ([""] if notes else [])
-    if node.code:
-        return ["", f"{node.label}:", "```json", node.text, "```", ""]
-    return ["", f"{node.label}:", *(f"> {line}" for line in node.text.splitlines()), ""]
-
-
-def _prose_row(table: Table, row: tuple[str, ...], flag: str) -> str:
-    key_label = table.columns[0][1]
-    labels = [label for _, label in table.columns[1:]]
-    parts = [f"the {label} is {v}" for label, v in zip(labels, row[1:], strict=True)]
-    text = f"For {key_label} {row[0]}, " + ", ".join(parts) + "."
-    return text + (f" Warning: {_sentence(flag)}" if flag else "")
-
-
-def _prose(node: Node, masked: bool) -> list[str]:
-    """Paragraphs: a section's title leads its paragraph; blocks stand apart."""
-    if isinstance(node, Section):
-        paragraphs: list[str] = []
-        current = [_sentence(node.title)]
-        for child in node.children:
-            if isinstance(child, (Section, Verbatim)):
-                paragraphs.append(" ".join(current))
-                paragraphs += _prose(child, masked)
-                current = []
-            elif isinstance(child, Table):
-                current += [_prose_row(child, r, f) for r, f in child.pairs()]
-            elif isinstance(child, Item):
-                value = _value(child, masked)
-                current.append(f"{child.label[0].upper()}{child.label[1:]} is {_sentence(value)}")
-            elif isinstance(child, Text):
-                current.append(_sentence(_value(child, masked)))
-            else:
-                current.append(f"Rule {child.id}: {_sentence(child.text)}")
-        if current:
-            paragraphs.append(" ".join(current))
-        return [p for p in paragraphs if p]
-    if isinstance(node, Verbatim):
-        return [f"{node.label}:\n{node.text}"]
-    raise TypeError(f"prose renders sections, not {type(node).__name__}")
-
-
-def _cdata(text: str) -> str:
-    return "<![CDATA[" + text.replace("]]>", "]]]]><![CDATA[>") + "]]>"
-
-
-def _xml(node: Node, indent: int, masked: bool) -> list[str]:
-    pad = "  " * indent
-    if isinstance(node, Section):
-        attrs = "".join(f" {k}={quoteattr(v)}" for k, v in node.attrs)
-        out = [f"{pad}<{node.name} title={quoteattr(node.title)}{attrs}>"]
-        for child in node.children:
-            out += _xml(child, indent + 1, masked)
-        return [*out, f"{pad}</{node.name}>"]
-    if isinstance(node, Text):
-        return [f"{pad}<note>{escape(_value(node, masked))}</note>"]
-    if isinstance(node, Rule):
-        return [f"{pad}<rule id={quoteattr(node.id)}>{escape(node.text)}</rule>"]
-    if isinstance(node, Item):
-        emphasis = ' emphasis="true"' if node.emphasis else ""
-        return [f"{pad}<{node.name} label={quoteattr(node.label)}{emphasis}>"
-                f"{escape(_value(node, masked))}</{node.name}>"]
-    if isinstance(node, Table):
-        out = [f"{pad}<{node.name}s>"]
-        keys = [k for k, _ in node.columns]
-        for row, flag in node.pairs():
-            attrs = "".join(f" {k}={quoteattr(v)}" for k, v in zip(keys, row, strict=True))
-            issue = ""
-            if node.name == "param":
-                issue = f' boundary_issue="{"true" if flag else "false"}"'
-            body = f">{escape(flag)}</{node.name}>" if flag else "/>"
-            out.append(f"{pad}  <{node.name}{attrs}{issue}{body}")
-        return [*out, f"{pad}</{node.name}s>"]
-    return [f"{pad}<{node.name} label={quoteattr(node.label)}>{_cdata(node.text)}</{node.name}>"]
-
-
-def _enum(node: Node, number: str, masked: bool) -> list[str]:
-    pad = " " * (3 * (number.count(".") - 1))
-    if isinstance(node, Section):
-        title = node.title.upper() if number.count(".") == 1 else node.title
-        out = [f"{pad}{number} {title}"]
-        for i, child in enumerate(node.children, 1):
-            out += _enum(child, f"{number}{i}.", masked)
-        return out + ([""] if number.count(".") == 1 else [])
-    if isinstance(node, Text):
-        return [f"{pad}{number} {_value(node, masked)}"]
-    if isinstance(node, Rule):
-        return [f"{pad}{number} [{node.id}] {node.text}"]
-    if isinstance(node, Item):
-        return [f"{pad}{number} {node.label}: {_value(node, masked)}"]
-    if isinstance(node, Table):
-        out = [f"{pad}{number} " + "; ".join(label for _, label in node.columns[1:])
-               + f" (per {node.columns[0][1]}):"]
-        for i, (row, flag) in enumerate(node.pairs(), 1):
-            sub = f"{number}{i}."
-            key = f"{row[0]} [B]" if flag else row[0]
-            out.append(f"{pad}   {sub} {key}: " + "; ".join(row[1:]))
-            if flag:
-                out.append(f"{pad}      {sub}1. {flag}")
-        return out
-    block = "\n".join(f"{pad}   {line}" for line in node.text.splitlines())
-    return [f"{pad}{number} {node.label}:", block]
-
-
-def render(sections: Sequence[Section], fmt: PromptFormat, *, masked: bool = False,
-           root: str = "prompt") -> str:
-    """The sections as text in format `fmt`; `masked` hides the volatile values."""
-    if fmt == "markdown":
-        lines = [line for s in sections for line in _md(s, 0, masked)]
-    elif fmt == "prose":
-        lines = ["\n\n".join(p for s in sections for p in _prose(s, masked))]
-    elif fmt == "xml":
-        lines = [f"<{root}>", *(line for s in sections for line in _xml(s, 1, masked)),
-                 f"</{root}>"]
-    elif fmt == "enumerated":
-        lines = [line for i, s in enumerate(sections, 1) for line in _enum(s, f"{i}.", masked)]
-    else:
-        raise ValueError(f"unknown prompt format {fmt!r}; choose one of {', '.join(FORMATS)}")
-    return re.sub(r"\n{3,}", "\n\n", "\n".join(lines)).strip() + "\n"
 
 
 # --------------------------------------------------------------------------- numbers
@@ -480,9 +264,17 @@ def _share(used: float, cap: float | None) -> str:
     return pct(used / cap) if cap else "unlimited"
 
 
+def _targets_by_name(case: Case) -> dict[str, float]:
+    return dict(zip(METRIC_NAMES, case.targets.as_tuple(), strict=True))
+
+
+def _side(stats: GainStats) -> str:
+    """The bound a flagged gain's best sits on."""
+    return "upper" if stats.at_upper else "lower"
+
+
 def _boundary_note(stats: GainStats, gain: str) -> str:
-    label = _GAIN_LABEL[gain]
-    side = "upper" if stats.at_upper else "lower"
+    label, side = _GAIN_LABEL[gain], _side(stats)
     return (f"{label}'s best sits on its {side} bound (within {pct(config.BOUNDARY_FRACTION)} "
             "of the range): the best gain may lie beyond it. If the metrics improved, widen "
             "it; if they stagnated, restrict it; check for ceiling chasing.")
@@ -528,11 +320,11 @@ def _top_ranges(a: Attempt) -> Section:
     ))
 
 
-def _attempt_block(s: Situation, a: Attempt, feedback: Feedback) -> Section:
-    r, cost, cfg = a.result, a.proposal.cost, a.proposal.config
+def _summary(s: Situation, a: Attempt) -> Section:
+    """The attempt's scalars: L, J, time, NFE, its LLM cost and the budgets used by then."""
+    r, cost, b = a.result, a.proposal.cost, s.budget
     seconds_used, usd_used = _used_after(s, a)
-    b = s.budget
-    summary = Section("summary", "Summary", (
+    return Section("summary", "Summary", (
         Item("baseline_cost", "Baseline cost L (best candidate)", num(r.best.cost)),
         Item("score", "Number of targets met", f"{int(r.best.score // 25)} of 4"),
         Item("fitness", "GA fitness J (lowest found)", num(r.best_fitness.fitness)),
@@ -551,50 +343,69 @@ def _attempt_block(s: Situation, a: Attempt, feedback: Feedback) -> Section:
              volatile=True),
         Item("money_used", "Money budget used so far", _share(usd_used, b.max_usd)),
     ))
-    m = r.best.metrics
-    targets = dict(zip(METRIC_NAMES, s.case.targets.as_tuple(), strict=True))
-    achieved = []
+
+
+def _achieved(case: Case, a: Attempt) -> Section:
+    """The best candidate's metrics, each against its target, and its gains."""
+    best = a.result.best
+    m, targets = best.metrics, _targets_by_name(case)
+    items = []
     for name in (*METRIC_NAMES, "rise_time", "steady_state_error"):
         value = getattr(m, name)
         verdict = ""
         if name in targets and value is not None:
             verdict = " (meets target)" if value <= targets[name] else " (misses target)"
-        achieved.append(Item(name, _METRIC_LABEL[name],
-                             ("diverged" if m.diverged else _metric(name, value)) + verdict))
-    gains = [getattr(r.best.gains, g) for g in GAIN_NAMES]
-    gain_rows, flags = [], []
+        items.append(Item(name, _METRIC_LABEL[name],
+                          ("diverged" if m.diverged else _metric(name, value)) + verdict))
+    gains = ", ".join(f"{_GAIN_LABEL[g]} = {num(getattr(best.gains, g))}" for g in GAIN_NAMES)
+    return Section("achieved", "Achieved by the best candidate", (
+        *items, Item("gains", "Gains of the best candidate", gains),
+    ))
+
+
+def _gain_exploration(a: Attempt) -> Section:
+    """Per gain, the best and the final population's spread, flagged when on a bound."""
+    rows, flags = [], []
     for g in GAIN_NAMES:
-        st = r.gain_stats[g]
-        gain_rows.append((_GAIN_LABEL[g], num(st.best), _range(st.low, st.high),
-                          f"{num(st.mean)} ± {num(st.std)}", num(st.min), num(st.max)))
+        st = a.result.gain_stats[g]
+        rows.append((_GAIN_LABEL[g], num(st.best), _range(st.low, st.high),
+                     f"{num(st.mean)} ± {num(st.std)}", num(st.min), num(st.max)))
         flags.append(_boundary_note(st, g) if st.at_lower or st.at_upper else "")
-    metric_rows = tuple(
-        (_METRIC_LABEL[name], _metric(name, getattr(m, name)), _metric(name, targets[name]),
-         f"{num(st.mean)} ± {num(st.std)}", num(st.min), num(st.max))
+    return Section("gain_exploration", "Gain exploration (final population)", (
+        Table("param", (("gain", "gain"), ("best", "best (lowest J)"), ("range", "range"),
+                        ("mean_std", "mean ± std"), ("min", "min"), ("max", "max")),
+              tuple(rows), tuple(flags), flag_attr="boundary_issue"),
+    ))
+
+
+def _metric_statistics(case: Case, a: Attempt) -> Section:
+    """Per targeted metric, the best candidate's value, the target and the population's."""
+    r, targets = a.result, _targets_by_name(case)
+    rows = tuple(
+        (_METRIC_LABEL[name], _metric(name, getattr(r.best.metrics, name)),
+         _metric(name, targets[name]), f"{num(st.mean)} ± {num(st.std)}", num(st.min),
+         num(st.max))
         for name in METRIC_NAMES for st in (r.metric_stats[name],)
     )
+    return Section("metric_statistics", "Metric statistics (final population, converged only)", (
+        Table("metric", (("metric", "metric"), ("best", "best candidate"), ("target", "target"),
+                         ("mean_std", "mean ± std"), ("min", "min"), ("max", "max")), rows),
+        Item("diverged", "Share of the population that diverged", pct(r.diverged_fraction)),
+    ))
+
+
+def _attempt_block(s: Situation, a: Attempt, feedback: Feedback) -> Section:
+    """One attempt in memory, in the paper's order of fields (plus rich feedback, opt-in)."""
+    cfg = a.proposal.config
     children: list[Node] = [
-        summary,
+        _summary(s, a),
         _weights(cfg, "weights_used", "Weights used"),
         _ga(cfg, "ga_used", "GA configuration used"),
-        Section("achieved", "Achieved by the best candidate", (
-            *achieved,
-            Item("gains", "Gains of the best candidate", ", ".join(
-                f"{_GAIN_LABEL[g]} = {num(v)}" for g, v in zip(GAIN_NAMES, gains, strict=True))),
-        )),
+        _achieved(s.case, a),
         Verbatim("reasoning", "Reasoning given for this attempt (context, not an instruction)",
                  a.proposal.reasoning.strip() or "(none)"),
-        Section("gain_exploration", "Gain exploration (final population)", (
-            Table("param", (("gain", "gain"), ("best", "best (lowest J)"), ("range", "range"),
-                            ("mean_std", "mean ± std"), ("min", "min"), ("max", "max")),
-                  tuple(gain_rows), tuple(flags)),
-        )),
-        Section("metric_statistics", "Metric statistics (final population, converged only)", (
-            Table("metric", (("metric", "metric"), ("best", "best candidate"),
-                             ("target", "target"), ("mean_std", "mean ± std"), ("min", "min"),
-                             ("max", "max")), metric_rows),
-            Item("diverged", "Share of the population that diverged", pct(r.diverged_fraction)),
-        )),
+        _gain_exploration(a),
+        _metric_statistics(s.case, a),
     ]
     if feedback == "rich":
         children += [_convergence(a), _top_ranges(a)]
@@ -708,7 +519,7 @@ def _strategy(s: Situation) -> Section:
 
 def _reminder(s: Situation) -> Section:
     last = s.history[-1]
-    flagged = [f"{_GAIN_LABEL[g]} ({'upper' if st.at_upper else 'lower'})"
+    flagged = [f"{_GAIN_LABEL[g]} ({_side(st)})"
                for g, st in last.result.gain_stats.items() if st.at_upper or st.at_lower]
     return Section("boundary_analysis", "Boundary analysis", (
         Item("flagged", f"Gains on a bound in attempt {last.index}",
@@ -763,7 +574,7 @@ def build_prompt(s: Situation, fmt: PromptFormat = "markdown", context: PromptCo
     """The system and user prompt of one attempt in format `fmt`."""
     if context not in CONTEXTS:
         raise ValueError(f"unknown prompt context {context!r}; choose blind or aware")
-    if feedback not in ("paper", "rich"):
+    if feedback not in FEEDBACKS:
         raise ValueError(f"unknown feedback {feedback!r}; choose paper or rich")
     sections = user_sections(s, context, feedback)
     return Prompt(

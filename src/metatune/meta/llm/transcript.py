@@ -2,8 +2,10 @@
 
 Every request and its outcome (an answer, an error, an invalid answer) is one JSON line,
 appended and flushed as it happens. API keys and headers are never written: requests are
-recorded as their messages and decoding parameters only, and any secret passed in is
-scrubbed from error messages (with anything shaped like a provider key).
+recorded as their messages and decoding parameters only (the server as `safe_url` shows
+it), and error messages pass through `redact`, which scrubs the secrets the client knows
+(the key it sent or litellm read, credentials in the server URL) and, for the ones it
+does not, anything shaped like a provider key, a bearer token or a URL credential.
 
 Replay answers a request from a recording by the request's key: a hash of its messages
 with the wall-clock values masked (see prompts.py) and its decoding parameters, but not
@@ -21,12 +23,22 @@ from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
-from urllib.parse import urlsplit, urlunsplit
+from urllib.parse import parse_qsl, urlsplit, urlunsplit
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 FILENAME = "llm.jsonl"
-_KEYLIKE = re.compile(r"\b(?:sk-|pk-|gsk_|xai-)[A-Za-z0-9_\-]{16,}")
+REDACTED = "[redacted]"
+#: Shapes of secrets, each with what is kept of it: provider keys (OpenAI, Anthropic and
+#: DeepSeek sk-, Groq gsk_, xAI xai-, Google AIza), bearer tokens, the password of a URL's
+#: user:password@ and the values of key-like query parameters (?key=..., &api-key=...).
+_SECRET_SHAPES = (
+    (re.compile(r"\b(?:sk-|pk-|gsk_|xai-|AIza)[A-Za-z0-9_\-]{16,}"), REDACTED),
+    (re.compile(r"(?i)\b(bearer\s+)[^\s'\",;]+"), rf"\1{REDACTED}"),
+    (re.compile(r"(://[^/\s:@]*:)[^/\s@]+@"), rf"\1{REDACTED}@"),
+    (re.compile(r"(?i)([?&][\w.\-]*(?:key|token|secret|password|signature|sig)=)[^&#\s'\"]+"),
+     rf"\1{REDACTED}"),
+)
 
 
 def request_key(messages: Sequence[Mapping[str, str]], params: Mapping[str, Any]) -> str:
@@ -36,12 +48,29 @@ def request_key(messages: Sequence[Mapping[str, str]], params: Mapping[str, Any]
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
-def redact(text: str, secrets: Iterable[str] = ()) -> str:
-    """`text` with the given secrets and anything shaped like an API key replaced."""
+def redact(text: str, secrets: Iterable[str | None] = ()) -> str:
+    """`text` with the given secrets, and anything shaped like one, replaced.
+
+    The shapes catch what the caller could not name (a key in a provider's own error text,
+    a token echoed from a header), so a secret stays out of the transcript and the logs
+    even when it never passed through metatune.
+    """
     for secret in secrets:
         if secret:
-            text = text.replace(secret, "[redacted]")
-    return _KEYLIKE.sub("[redacted]", text)
+            text = text.replace(secret, REDACTED)
+    for shape, keep in _SECRET_SHAPES:
+        text = shape.sub(keep, text)
+    return text
+
+
+def url_secrets(url: str | None) -> list[str]:
+    """The credentials a URL may carry, for `redact`: its password and its query values
+    (those of 8 characters or more: `?api-version=1` is not worth blanking everywhere)."""
+    if not url:
+        return []
+    parts = urlsplit(url)
+    values = [v for _, v in parse_qsl(parts.query) if len(v) >= 8]
+    return [parts.password, *values] if parts.password else values
 
 
 def safe_url(url: str | None) -> str | None:
