@@ -13,20 +13,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from tiny_run import strip_durations
 
 from metatune import cli
 from metatune.engine import tune
 from metatune.store import JOURNAL_FILE, RESULT_FILE
-
-
-def strip_durations(data: Any) -> Any:
-    """A result's JSON with wall-clock fields and the run directory removed."""
-    if isinstance(data, dict):
-        return {k: strip_durations(v) for k, v in data.items()
-                if k not in ("seconds", "total_seconds", "run_dir")}
-    if isinstance(data, list):
-        return [strip_durations(v) for v in data]
-    return data
 
 
 def result_of(run_dir: Path) -> Any:

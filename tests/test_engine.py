@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from tiny_run import strip_durations
 
 import metatune
 from metatune import plugins
@@ -68,16 +69,6 @@ class Recorder(MetaOptimizer):
 
     def tell(self, attempt: Attempt) -> None:
         self.told.append(attempt)
-
-
-def strip_durations(data: Any) -> Any:
-    """A result's JSON with wall-clock fields and the run directory removed."""
-    if isinstance(data, dict):
-        return {k: strip_durations(v) for k, v in data.items()
-                if k not in ("seconds", "total_seconds", "run_dir")}
-    if isinstance(data, list):
-        return [strip_durations(v) for v in data]
-    return data
 
 
 # --------------------------------------------------------------------------- policies

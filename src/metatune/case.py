@@ -14,6 +14,7 @@ from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
+    ValidationError,
     ValidationInfo,
     field_validator,
     model_validator,
@@ -25,10 +26,25 @@ Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 METRIC_NAMES: tuple[str, ...] = ("mse", "settling", "overshoot", "effort")
 GAIN_NAMES: tuple[str, ...] = ("kp", "ki", "kd")
+#: How tables, prompts and messages write each gain (report.py has a LaTeX variant).
+GAIN_LABELS: dict[str, str] = {"kp": "Kp", "ki": "Ki", "kd": "Kd"}
 
 
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def format_validation_error(exc: ValidationError) -> str:
+    """A pydantic error as a user reads it: one part per problem, 'field.path: message (got
+    value)', joined by '; ' so that a CLI error stays on one line."""
+    parts = []
+    for err in exc.errors():
+        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        msg = err["msg"].removeprefix("Value error, ")
+        got = err.get("input")
+        shown = "" if isinstance(got, (dict, list)) or got is None else f" (got {got!r})"
+        parts.append(f"{loc}: {msg}{shown}")
+    return "; ".join(parts)
 
 
 class Targets(_Model):

@@ -179,7 +179,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _error(command_name: str, exc: BaseException) -> None:
     from pydantic import ValidationError
 
-    from metatune.plugins import format_validation_error
+    from metatune.case import format_validation_error
 
     if isinstance(exc, ValidationError):
         message = format_validation_error(exc)
@@ -282,11 +282,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         result = sim.evaluate(case, gains.as_tuple(), backend=args.backend, plant=plant)
     except RuntimeError as exc:  # --backend numba on a plant numba cannot compile
         raise UsageError(str(exc)) from exc
-    backend = args.backend
-    if backend == "auto":  # which one ran: evaluate falls back to numpy, once per plant
-        from metatune.sim import _numba
-
-        backend = "numpy" if plant.name in _numba.FALLBACK_REASONS else "numba"
+    backend = sim.backend_for(plant) if args.backend == "auto" else args.backend
     card = Scorecard.of(case, gains, result.row(0), backend)
     if args.plot:
         from metatune.report import response_figure, save

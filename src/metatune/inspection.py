@@ -19,14 +19,13 @@ from rich.table import Table
 from rich.text import Text
 
 from metatune.attempt import Attempt, Candidate, Stats, best_attempt
-from metatune.case import GAIN_NAMES, METRIC_NAMES, Case
+from metatune.case import GAIN_LABELS, GAIN_NAMES, METRIC_NAMES, Case
 
 if TYPE_CHECKING:
     from metatune.engine.run import RunConfig, TuneResult
 
 METRIC_LABELS = {"mse": "MSE", "settling": "settling time (s)", "overshoot": "overshoot (%)",
                  "effort": "control effort"}
-GAIN_LABELS = {"kp": "Kp", "ki": "Ki", "kd": "Kd"}
 
 
 @dataclass(frozen=True)

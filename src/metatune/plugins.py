@@ -20,7 +20,7 @@ from typing import Any
 import pluggy
 from pydantic import ValidationError
 
-from metatune.case import Case
+from metatune.case import Case, format_validation_error
 from metatune.plant import Plant
 
 PROJECT = "metatune"
@@ -208,18 +208,6 @@ def _as_case(reg: Registry, obj: Any, src: Source) -> Case:
         raise PluginError(
             f"{src}: case {name!r} is invalid: {format_validation_error(exc)}"
         ) from exc
-
-
-def format_validation_error(exc: ValidationError) -> str:
-    """One line per problem, 'field.path: message (got value)'."""
-    parts = []
-    for err in exc.errors():
-        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
-        msg = err["msg"].removeprefix("Value error, ")
-        got = err.get("input")
-        shown = "" if isinstance(got, (dict, list)) or got is None else f" (got {got!r})"
-        parts.append(f"{loc}: {msg}{shown}")
-    return "; ".join(parts)
 
 
 _REGISTRY: Registry | None = None

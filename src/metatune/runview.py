@@ -17,9 +17,9 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from metatune.attempt import Attempt, Generation, Proposal, best_attempt
-from metatune.case import GAIN_NAMES, METRIC_NAMES, Case, Gains
+from metatune.case import GAIN_LABELS, GAIN_NAMES, METRIC_NAMES, Case, Gains
 from metatune.engine import STOP_REASONS, Observer, TuneResult
-from metatune.inspection import GAIN_LABELS, number
+from metatune.inspection import number
 
 _METRIC_LABELS = {"mse": "MSE", "settling": "t_s (s)", "overshoot": "M_p (%)", "effort": "u"}
 #: Below this console width the reasoning is printed under the table, not in a column.
@@ -163,7 +163,9 @@ def print_result(console: Console, result: TuneResult) -> None:
     print_attempts(console, result.case, result.attempts, result.best_attempt)
     spent = f"{result.total_nfe} NFE, {result.total_seconds:.1f} s"
     if result.cost.calls or result.cost.usd:
-        spent += f", ${result.cost.usd:.4f} ({result.cost.calls} LLM calls)"
+        unpriced = ("; some unpriced: give --option input_price=... --option output_price=... "
+                    "($ per 1M tokens)") if result.cost.unpriced else ""
+        spent += f", ${result.cost.usd:.4f} ({result.cost.calls} LLM calls{unpriced})"
     console.print(f"{result.method} (seed {result.seed}): stopped after "
                   f"{len(result.attempts)} attempt(s), {STOP_REASONS[result.stop_reason]}; "
                   f"{spent}")

@@ -12,7 +12,7 @@ from pydantic import BaseModel, Field, ValidationError
 
 from metatune import config, plugins
 from metatune.attempt import Attempt, Candidate, Cost, _Record
-from metatune.case import Case, Gains
+from metatune.case import Case, Gains, format_validation_error
 from metatune.engine.budget import Budget
 from metatune.engine.router import StopReason
 from metatune.sim import Backend
@@ -93,7 +93,7 @@ def _validate(
     except ValidationError as exc:
         raise RunStoreError(
             f"{store.path / name} does not hold a valid run record "
-            f"({plugins.format_validation_error(exc)}); {fix}"
+            f"({format_validation_error(exc)}); {fix}"
         ) from exc
 
 

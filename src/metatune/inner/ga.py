@@ -8,6 +8,8 @@
         children = single-point crossover of parent pairs, one gene reset at random
         evaluate children;  population = elites + children
 
+A run to its generation budget therefore costs `simulations(population, generations)`
+closed-loop simulations (the `rules` agent sizes its runs to the time left with it).
 Statistics come from the evaluations already made (inner/_population.py).
 """
 
@@ -46,8 +48,7 @@ class GeneticAlgorithm(InnerOptimizer):
         low, high = (np.asarray(a, dtype=np.float64) for a in config.bounds.as_arrays())
         weights = config.weights.as_tuple()
         size = config.population
-        n_parents = max(2, size // 5)
-        n_elites = min(defaults.ELITES, n_parents, size - 1)  # at least one child
+        n_parents, n_elites = _parents(size), _elites(size)
 
         def run_batch(gains: np.ndarray) -> Batch:
             return Batch(gains, evaluate(case, gains, backend=backend), case, weights)
@@ -87,3 +88,17 @@ class GeneticAlgorithm(InnerOptimizer):
             pop, best, low=low, high=high, nfe=nfe, seconds=time.perf_counter() - start,
             generations=done, curve=curve, stop=stop,  # type: ignore[arg-type]
         )
+
+
+def simulations(population: int, generations: int) -> int:
+    """Closed-loop simulations of a run to its generation budget: the first population,
+    then each generation's children (the elites are not re-evaluated)."""
+    return population + generations * (population - _elites(population))
+
+
+def _parents(size: int) -> int:
+    return max(2, size // 5)
+
+
+def _elites(size: int) -> int:
+    return min(defaults.ELITES, _parents(size), size - 1)  # at least one child

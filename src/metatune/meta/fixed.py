@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from metatune import config as defaults
 from metatune.attempt import Proposal
-from metatune.case import Case, GAConfig
+from metatune.case import GAIN_LABELS, GAIN_NAMES, Case, GAConfig
 from metatune.meta._base import Context, MetaOptimizer
 
 Preset = Literal["regular", "manual"]
@@ -68,8 +68,8 @@ class FixedOptimizer(MetaOptimizer):
         self.attempts = options.attempts
         c = self.config
         bounds = ", ".join(
-            f"{gain} [{b.low:g}, {b.high:g}]"
-            for gain, b in (("Kp", c.bounds.kp), ("Ki", c.bounds.ki), ("Kd", c.bounds.kd))
+            f"{GAIN_LABELS[g]} [{b.low:g}, {b.high:g}]"
+            for g, b in zip(GAIN_NAMES, (c.bounds.kp, c.bounds.ki, c.bounds.kd), strict=True)
         )
         weights = "/".join(f"{w:g}" for w in c.weights.as_tuple())
         self._description = (

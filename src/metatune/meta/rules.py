@@ -13,8 +13,8 @@ prompt. `rules` applies the same rules deterministically, with no network:
 - [tighten] a best well inside its range: the range shrinks to twice the best;
 - [escape] a metric that keeps failing while L stagnates moves the range of the gain
   physically responsible for it (the paper's local-minimum escape);
-- [size] population and generations grow as attempts are used, within the time left,
-  with one larger run at the last attempt.
+- [size] population and generations grow as attempts are used, within the time left
+  (counted in the inner GA's simulations), with one larger run at the last attempt.
 
 Every range keeps its lower bound at the gain's floor (0 in the manual initialisation:
 a negative gain flips the loop's sign) and moves only its upper bound, so one number per
@@ -36,6 +36,7 @@ import numpy as np
 from metatune import config
 from metatune.attempt import Attempt, Proposal
 from metatune.case import GAIN_NAMES, METRIC_NAMES, Bounds, Case, GAConfig, GainBounds, Weights
+from metatune.inner.ga import simulations
 from metatune.meta._base import BudgetStatus, Context, MetaOptimizer
 
 # -- weights ------------------------------------------------------------------------------
@@ -178,7 +179,9 @@ def next_size(window: Sequence[Attempt], budget: BudgetStatus) -> tuple[int, int
     Small runs while exploring, growing by a step per attempt used; the last attempt
     gets one larger run. Whatever the plan, it must fit the time left: the seconds per
     remaining attempt are converted to simulations at the rate past attempts ran, and
-    the size shrinks to fit (the paper's 'small GA configs when time runs low')."""
+    the size shrinks to fit (the paper's 'small GA configs when time runs low'). The
+    simulations of a size are counted as the inner GA spends them: the sizing assumes
+    the `ga` inner optimiser (under another one it is an estimate)."""
     used = budget.attempts_used
     pop = min(config.RULES_MAX_POPULATION,
               config.MANUAL_INIT_POPULATION + config.RULES_POPULATION_STEP * used)
@@ -190,17 +193,12 @@ def next_size(window: Sequence[Attempt], budget: BudgetStatus) -> tuple[int, int
         gen = max(gen, config.RULES_FINAL_GENERATIONS)
         note = "last attempt: one larger run"
     allowance = _nfe_allowance(window, budget)
-    if allowance is not None and _nfe(pop, gen) > allowance:
-        shrink = math.sqrt(allowance / _nfe(pop, gen))
+    if allowance is not None and simulations(pop, gen) > allowance:
+        shrink = math.sqrt(allowance / simulations(pop, gen))
         pop = max(config.RULES_MIN_POPULATION, int(pop * shrink))
         gen = max(1, int(gen * shrink))
         note = f"cut to fit the time left (~{int(allowance)} simulations per attempt)"
     return pop, gen, f"[size] pop {pop}, gen {gen}: {note}"
-
-
-def _nfe(pop: int, gen: int) -> int:
-    """Simulations of a full inner run (the elites are not re-evaluated)."""
-    return pop + gen * (pop - min(config.ELITES, max(2, pop // 5)))
 
 
 def _nfe_allowance(window: Sequence[Attempt], budget: BudgetStatus) -> float | None:

@@ -25,6 +25,7 @@ __all__ = [
     "Backend",
     "PopulationMetrics",
     "Trajectory",
+    "backend_for",
     "evaluate",
     "signal_metrics",
     "simulate",
@@ -66,6 +67,15 @@ def evaluate(
             )
     values, _ = _numpy.run(setup, pop)
     return PopulationMetrics(values)
+
+
+def backend_for(plant: Plant) -> Literal["numba", "numpy"]:
+    """The backend `evaluate(backend="auto")` runs `plant` on: numba, unless numba has
+    failed on it. A failure shows only when the kernel is built or first called, so ask
+    after an evaluation of the plant."""
+    from metatune.sim import _numba
+
+    return "numpy" if plant.name in _numba.FALLBACK_REASONS else "numba"
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any, Literal, get_args
 
 from metatune import config
-from metatune.attempt import Attempt, Cost, Proposal
+from metatune.attempt import Attempt, Cost, Proposal, best_attempt
 from metatune.case import Case, GAConfig
 from metatune.meta._base import Context, MetaOptimizer
 from metatune.meta.llm.client import (
@@ -192,7 +192,7 @@ class LLMAgent(MetaOptimizer):
         if context.history:
             current = context.history[-1].proposal.config
             if self.init == "best-of-2" and context.attempt == 3:
-                better = min(context.history[:2], key=lambda a: a.best.rank_key())
+                better = best_attempt(context.history[:2])
                 current = better.proposal.config
         return Situation(case=context.case, attempt=context.attempt, budget=context.budget,
                          memory=tuple(memory), history=context.history, current=current)

@@ -15,8 +15,7 @@ from typing import Any, TypeVar
 from pydantic import BaseModel, Field, ValidationError
 
 from metatune import config
-from metatune.case import GAIN_NAMES, METRIC_NAMES, GAConfig
-from metatune.plugins import format_validation_error
+from metatune.case import GAIN_NAMES, METRIC_NAMES, GAConfig, format_validation_error
 
 #: GAConfig's lower limits on the GA size (its upper ones are config.MAX_*).
 POPULATION_MIN = 2

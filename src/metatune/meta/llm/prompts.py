@@ -23,8 +23,8 @@ from dataclasses import dataclass
 from typing import Literal, get_args
 
 from metatune import config
-from metatune.attempt import Attempt, GainStats
-from metatune.case import GAIN_NAMES, METRIC_NAMES, Case, GAConfig
+from metatune.attempt import Attempt, GainStats, best_attempt
+from metatune.case import GAIN_LABELS, GAIN_NAMES, METRIC_NAMES, Case, GAConfig
 from metatune.meta._base import BudgetStatus
 from metatune.meta.llm.answer import schema_example
 from metatune.meta.llm.layout import (
@@ -45,7 +45,6 @@ Feedback = Literal["paper", "rich"]
 CONTEXTS: tuple[str, ...] = get_args(PromptContext)
 FEEDBACKS: tuple[str, ...] = get_args(Feedback)
 
-_GAIN_LABEL = {"kp": "Kp", "ki": "Ki", "kd": "Kd"}
 _METRIC_LABEL = {
     "mse": "MSE", "settling": "Settling time", "overshoot": "Overshoot",
     "effort": "Control effort", "rise_time": "Rise time",
@@ -213,9 +212,10 @@ def _header(s: Situation, context: PromptContext) -> Section:
             Item("description", "Description", s.case.description or "(none given)"),
         ))
     return Section("problem", "Problem", (
-        Text("You are tuning a PID controller for a dynamic system. The aim is good "
-             "performance on several objectives at once: tracking accuracy, transient "
-             "response and economy of control effort."),
+        Text("The plant is not named: you learn about it only from the results of past "
+             "attempts. A PID loop on it must do well on four measures together, which pull "
+             "against each other: follow the reference closely, settle fast, overshoot "
+             "little, and spend little actuator effort."),
     ))
 
 
@@ -242,7 +242,7 @@ def _ga(cfg: GAConfig, name: str, title: str) -> Section:
     return Section(name, title, (
         Item("population", "Population", str(cfg.population)),
         Item("generations", "Generations", str(cfg.generations)),
-        *(Item(g, f"{_GAIN_LABEL[g]} range", _range(getattr(cfg.bounds, g).low,
+        *(Item(g, f"{GAIN_LABELS[g]} range", _range(getattr(cfg.bounds, g).low,
                                                     getattr(cfg.bounds, g).high))
           for g in GAIN_NAMES),
     ))
@@ -274,7 +274,7 @@ def _side(stats: GainStats) -> str:
 
 
 def _boundary_note(stats: GainStats, gain: str) -> str:
-    label, side = _GAIN_LABEL[gain], _side(stats)
+    label, side = GAIN_LABELS[gain], _side(stats)
     return (f"{label}'s best sits on its {side} bound (within {pct(config.BOUNDARY_FRACTION)} "
             "of the range): the best gain may lie beyond it. If the metrics improved, widen "
             "it; if they stagnated, restrict it; check for ceiling chasing.")
@@ -316,7 +316,7 @@ def _top_ranges(a: Attempt) -> Section:
                        (Text("Not available: no candidate of the final population "
                              "converged, or the run did not record them."),))
     return Section("top_ranges", f"Gain ranges of the lowest-J {share} (rich feedback)", tuple(
-        Item(g, f"{_GAIN_LABEL[g]} range", _range(*ranges[g])) for g in GAIN_NAMES if g in ranges
+        Item(g, f"{GAIN_LABELS[g]} range", _range(*ranges[g])) for g in GAIN_NAMES if g in ranges
     ))
 
 
@@ -357,7 +357,7 @@ def _achieved(case: Case, a: Attempt) -> Section:
             verdict = " (meets target)" if value <= targets[name] else " (misses target)"
         items.append(Item(name, _METRIC_LABEL[name],
                           ("diverged" if m.diverged else _metric(name, value)) + verdict))
-    gains = ", ".join(f"{_GAIN_LABEL[g]} = {num(getattr(best.gains, g))}" for g in GAIN_NAMES)
+    gains = ", ".join(f"{GAIN_LABELS[g]} = {num(getattr(best.gains, g))}" for g in GAIN_NAMES)
     return Section("achieved", "Achieved by the best candidate", (
         *items, Item("gains", "Gains of the best candidate", gains),
     ))
@@ -368,7 +368,7 @@ def _gain_exploration(a: Attempt) -> Section:
     rows, flags = [], []
     for g in GAIN_NAMES:
         st = a.result.gain_stats[g]
-        rows.append((_GAIN_LABEL[g], num(st.best), _range(st.low, st.high),
+        rows.append((GAIN_LABELS[g], num(st.best), _range(st.low, st.high),
                      f"{num(st.mean)} ± {num(st.std)}", num(st.min), num(st.max)))
         flags.append(_boundary_note(st, g) if st.at_lower or st.at_upper else "")
     return Section("gain_exploration", "Gain exploration (final population)", (
@@ -415,7 +415,7 @@ def _attempt_block(s: Situation, a: Attempt, feedback: Feedback) -> Section:
 
 def _trend(s: Situation) -> Section:
     latest = s.history[-1]
-    best = min(s.history, key=lambda a: a.best.rank_key())
+    best = best_attempt(s.history)
     items: list[Node] = [
         Item("best", "Best L so far", f"{num(best.best.cost)} (attempt {best.index})"),
         Item("latest", "Latest L", f"{num(latest.best.cost)} (attempt {latest.index})"),
@@ -519,7 +519,7 @@ def _strategy(s: Situation) -> Section:
 
 def _reminder(s: Situation) -> Section:
     last = s.history[-1]
-    flagged = [f"{_GAIN_LABEL[g]} ({_side(st)})"
+    flagged = [f"{GAIN_LABELS[g]} ({_side(st)})"
                for g, st in last.result.gain_stats.items() if st.at_upper or st.at_lower]
     return Section("boundary_analysis", "Boundary analysis", (
         Item("flagged", f"Gains on a bound in attempt {last.index}",
