@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from tiny_run import one_case_plugin
 
 from metatune import __version__, cli, plugins
 from metatune.casefile import dump_case
@@ -122,19 +123,8 @@ def test_simulate_diverged(capsys, clean_registry):
     plant = Plant(name="unstable", dynamics=_unstable, states=("x",), inputs=("u",),
                   params={"a": 1.0})
 
-    class Extra:
-        @plugins.hookimpl
-        def metatune_plants(self):
-            return [plant]
-
-        @plugins.hookimpl
-        def metatune_cases(self):
-            return [{"name": "unstable", "plant": "unstable", "input": 0, "output": 0,
-                     "reference": 0.0, "x0": [1.0], "trim": [0.0], "limits": [-1.0, 1.0],
-                     "dt": 0.01, "horizon": 20.0,
-                     "targets": {"mse": 1, "settling": 1, "overshoot": 1, "effort": 1}}]
-
-    plugins.register(Extra(), name="test_unstable")
+    clean_registry(one_case_plugin(plant, reference=0.0, x0=[1.0], limits=[-1.0, 1.0],
+                                   horizon=20.0), name="test_unstable")
     code, out, _ = run(capsys, "simulate", "unstable", "--gains", "-5", "0", "0", "--json")
     assert code == 0
     result = json.loads(out)
@@ -157,19 +147,8 @@ def _uncompilable(t, x, u, p):
 def test_simulate_numba_backend_on_uncompilable_plant(capsys, clean_registry):
     plant = Plant(name="pyonly", dynamics=_uncompilable, states=("x",), inputs=("u",))
 
-    class Extra:
-        @plugins.hookimpl
-        def metatune_plants(self):
-            return [plant]
-
-        @plugins.hookimpl
-        def metatune_cases(self):
-            return [{"name": "pyonly", "plant": "pyonly", "input": 0, "output": 0,
-                     "reference": 1.0, "x0": [0.0], "trim": [0.0], "limits": [-2.0, 2.0],
-                     "dt": 0.01, "horizon": 1.0,
-                     "targets": {"mse": 1, "settling": 1, "overshoot": 1, "effort": 1}}]
-
-    plugins.register(Extra(), name="test_pyonly")
+    clean_registry(one_case_plugin(plant, reference=1.0, x0=[0.0], limits=[-2.0, 2.0],
+                                   horizon=1.0), name="test_pyonly")
     code, out, err = run(capsys, "simulate", "pyonly", "--gains", "1", "0", "0", "--json",
                          "--backend", "numba")
     assert code == 2

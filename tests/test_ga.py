@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 import pytest
+from tiny_run import one_case_plugin
 
 import metatune
 from metatune import config
@@ -116,19 +117,8 @@ def test_all_diverged_population_is_penalised_not_nan(clean_registry) -> None:
     plant = metatune.Plant(name="runaway", dynamics=_runaway, states=("x",), inputs=("u",),
                            params={"a": 2.0})
 
-    class Runaway:
-        @metatune.plugins.hookimpl
-        def metatune_plants(self):  # type: ignore[no-untyped-def]
-            return [plant]
-
-        @metatune.plugins.hookimpl
-        def metatune_cases(self):  # type: ignore[no-untyped-def]
-            return [{"name": "runaway", "plant": "runaway", "input": 0, "output": 0,
-                     "reference": 0.0, "x0": [1.0], "trim": [0.0], "limits": [-1.0, 1.0],
-                     "dt": 0.01, "horizon": 20.0,
-                     "targets": {"mse": 1, "settling": 1, "overshoot": 1, "effort": 1}}]
-
-    clean_registry(Runaway(), name="runaway")
+    clean_registry(one_case_plugin(plant, reference=0.0, x0=[1.0], limits=[-1.0, 1.0],
+                                   horizon=20.0), name="runaway")
     # xdot = 2x + u >= 1 from x0 = 1 whatever |u| <= 1 does: x passes 1e6 within 20 s
     r = GeneticAlgorithm().run(metatune.get_case("runaway"), _config(gen=2), seed=0)
     assert r.diverged_fraction == 1.0
