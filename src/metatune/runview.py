@@ -27,7 +27,8 @@ _WIDE = 110
 
 
 class ProgressDisplay(Observer):
-    """A transient progress line per attempt: generation, best L, best score, total NFE.
+    """A transient progress line per attempt: generation, the attempt's best L so far, the
+    run's best success score, the run's NFE.
 
     Disabled, it shows no progress (not a TTY, or --json), so callers need no branches.
     `header` is printed once, when the first attempt starts (the run has begun).
@@ -48,7 +49,7 @@ class ProgressDisplay(Observer):
             BarColumn(),
             TextColumn("gen"),
             MofNCompleteColumn(),
-            TextColumn("best L {task.fields[cost]}  score {task.fields[score]}  "
+            TextColumn("best L {task.fields[cost]}  run's best score {task.fields[score]}  "
                        "NFE {task.fields[nfe]}"),
             TimeElapsedColumn(),
             console=console,
