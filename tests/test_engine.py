@@ -103,7 +103,7 @@ def _status(**changes: Any) -> BudgetStatus:
     return BudgetStatus(**{**base, **changes})
 
 
-def test_router_takes_the_first_reason_in_order(auv):
+def test_router_puts_met_targets_first_then_the_budgets_in_order(auv):
     router = Router()
     done = tune(auv.with_changes(targets={"mse": 1e3, "settling": 1e3, "overshoot": 1e3,
                                           "effort": 1e3}), Recorder(1)).best
@@ -111,10 +111,11 @@ def test_router_takes_the_first_reason_in_order(auv):
     assert router.stop_reason(_status(), None) is None
     assert router.stop_reason(_status(), None, meta_done=True) == "meta_done"
     assert router.stop_reason(_status(), done, meta_done=True) == "targets_met"
-    assert router.stop_reason(_status(usd_used=0.05), done) == "cost_budget"
-    assert router.stop_reason(_status(usd_used=0.05, seconds_used=10.0), done) == "time_budget"
+    assert router.stop_reason(_status(usd_used=0.05), None) == "cost_budget"
+    assert router.stop_reason(_status(usd_used=0.05, seconds_used=10.0), None) == "time_budget"
     everything = _status(usd_used=0.05, seconds_used=10.0, attempts_used=5)
-    assert router.stop_reason(everything, done) == "max_attempts"
+    assert router.stop_reason(everything, None, meta_done=True) == "max_attempts"
+    assert router.stop_reason(everything, done) == "targets_met"  # success wins
     unlimited = _status(max_attempts=None, max_seconds=None, max_usd=None, attempts_used=99,
                         seconds_used=1e9, usd_used=1e9)
     assert router.stop_reason(unlimited, None) is None

@@ -20,10 +20,12 @@ STOP_REASONS: dict[StopReason, str] = {
 
 
 class Router:
-    """Stops the run on the first of: attempts exhausted, time budget spent, cost budget
-    spent, all targets met, the meta-optimiser has nothing more to propose.
+    """Stops the run when all targets are met, or on the first of: attempts exhausted,
+    time budget spent, cost budget spent, the meta-optimiser has nothing more to propose.
 
-    A zero cost budget allows free proposals only: the first paid one ends the run.
+    Met targets come first: a run whose last allowed attempt meets them ended because it
+    succeeded, and says so. A zero cost budget allows free proposals only: the first paid
+    one ends the run.
     """
 
     def stop_reason(
@@ -31,14 +33,14 @@ class Router:
     ) -> StopReason | None:
         """Why the run stops before its next attempt, given the budget used, the best
         candidate so far and whether the meta-optimiser declined to propose; None: go on."""
+        if best is not None and best.score >= 100.0:
+            return "targets_met"
         if status.max_attempts is not None and status.attempts_used >= status.max_attempts:
             return "max_attempts"
         if status.max_seconds is not None and status.seconds_used >= status.max_seconds:
             return "time_budget"
         if status.max_usd is not None and status.usd_used > 0 and status.usd_used >= status.max_usd:
             return "cost_budget"
-        if best is not None and best.score >= 100.0:
-            return "targets_met"
         if meta_done:
             return "meta_done"
         return None
