@@ -10,7 +10,7 @@ import pytest
 
 import metatune
 from metatune.case import Case, Targets
-from metatune.plant import Plant
+from metatune.plant import Plant, PlantError
 from metatune.plugins import registry
 from metatune.sim import _numba, evaluate, signal_metrics, simulate
 
@@ -149,3 +149,48 @@ def test_a_plant_numba_cannot_compile_falls_back_to_numpy(caplog) -> None:  # ty
     assert np.array_equal(auto, evaluate(case, g, backend="numpy", plant=plant).values)
     with pytest.raises(RuntimeError, match="numba cannot compile"):
         evaluate(case, g, backend="numba", plant=plant)
+
+
+# ------------------------------------------------------------------ the dynamics contract
+
+
+def _too_few(t, x, u, p):  # type: ignore[no-untyped-def]
+    return (x[1],)
+
+
+def _branching(t, x, u, p):  # type: ignore[no-untyped-def]
+    if x[0] > 1.0:  # a Python `if` on the state: the contract forbids it
+        return (x[1], -x[0])
+    return (x[1], u[0] - x[0])
+
+
+def _misspelt(t, x, u, p):  # type: ignore[no-untyped-def]
+    return (x[1], -p.stifness * x[0] + u[0])
+
+
+def _not_a_tuple(t, x, u, p):  # type: ignore[no-untyped-def]
+    return np.stack([x[1], u[0] - x[0]])
+
+
+@pytest.mark.parametrize(("dynamics", "words"), [
+    (_too_few, ["returned 1 derivatives", "2 states (pos, vel)"]),
+    (_branching, ["Python `if`", "metatune.where"]),
+    (_misspelt, ["AttributeError", "stifness"]),
+    (_not_a_tuple, ["must return a tuple of 2 derivatives", "ndarray"]),
+])
+@pytest.mark.parametrize("backend", ["auto", "numba", "numpy"])
+def test_a_plant_breaking_the_contract_is_named_before_any_backend_runs(
+    dynamics, words, backend  # type: ignore[no-untyped-def]
+) -> None:
+    plant = Plant(name=f"broken_{dynamics.__name__.strip('_')}", dynamics=dynamics,
+                  states=("pos", "vel"), inputs=("force",), params={"stiffness": 1.0})
+    case = Case(name="broken", plant=plant.name, input=0, output=0, reference=1.0,
+                x0=(0.0, 0.0), trim=(0.0,), limits=(-1.0, 1.0), dt=0.01, horizon=1.0,
+                targets={"mse": 1, "settling": 1, "overshoot": 1, "effort": 1})
+    with pytest.raises(PlantError) as info:
+        evaluate(case, [[1.0, 0.0, 0.0]], plant=plant, backend=backend)
+    message = str(info.value)
+    assert f"plant {plant.name!r}" in message
+    for w in words:
+        assert w in message, (w, message)
+    assert plant.name not in _numba.FALLBACK_REASONS  # numba never got to blame itself

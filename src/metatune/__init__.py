@@ -14,7 +14,7 @@ TYPE_CHECKING = False  # not typing's: importing typing alone costs ~10 ms
 if TYPE_CHECKING:
     from metatune.case import Case, GAConfig, Gains, Metrics, Targets
     from metatune.engine import Budget, TuneResult, resume, tune
-    from metatune.plant import Plant, clip, where
+    from metatune.plant import Plant, PlantError, clip, where
     from metatune.plugins import get_case, get_plant, register
 
 __version__ = "0.1.0"
@@ -22,7 +22,7 @@ __version__ = "0.1.0"
 #: Public name -> the module that defines it.
 _LAZY: dict[str, str] = {
     **dict.fromkeys(("Case", "GAConfig", "Gains", "Metrics", "Targets"), "metatune.case"),
-    **dict.fromkeys(("Plant", "clip", "where"), "metatune.plant"),
+    **dict.fromkeys(("Plant", "PlantError", "clip", "where"), "metatune.plant"),
     **dict.fromkeys(("get_case", "get_plant", "register"), "metatune.plugins"),
     **dict.fromkeys(("Budget", "TuneResult", "resume", "tune"), "metatune.engine"),
 }
@@ -50,6 +50,7 @@ __all__ = [  # the names of _LAZY
     "Gains",
     "Metrics",
     "Plant",
+    "PlantError",
     "Targets",
     "TuneResult",
     "__version__",

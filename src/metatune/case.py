@@ -36,14 +36,15 @@ class _Model(BaseModel):
 
 def format_validation_error(exc: ValidationError) -> str:
     """A pydantic error as a user reads it: one part per problem, 'field.path: message (got
-    value)', joined by '; ' so that a CLI error stays on one line."""
+    value)', joined by '; ' so that a CLI error stays on one line. A model-level problem
+    (one that names its fields itself, like "x0 has 3 values but ...") has no path."""
     parts = []
     for err in exc.errors():
-        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        loc = ".".join(str(p) for p in err["loc"])
         msg = err["msg"].removeprefix("Value error, ")
         got = err.get("input")
         shown = "" if isinstance(got, (dict, list)) or got is None else f" (got {got!r})"
-        parts.append(f"{loc}: {msg}{shown}")
+        parts.append(f"{loc}: {msg}{shown}" if loc else f"{msg}{shown}")
     return "; ".join(parts)
 
 

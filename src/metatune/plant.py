@@ -35,6 +35,10 @@ def clip(value: Any, low: Any, high: Any) -> Any:
     return np.minimum(np.maximum(value, low), high)
 
 
+class PlantError(ValueError):
+    """A plant whose dynamics break the contract above."""
+
+
 @dataclass(frozen=True)
 class Plant:
     """Dynamics plus the names of states, inputs and default parameters."""
@@ -95,3 +99,39 @@ def _param_type(name: str, fields: tuple[str, ...]) -> type:
     if key not in _PARAM_TYPES:
         _PARAM_TYPES[key] = namedtuple(f"{name}_params", fields)  # type: ignore[misc]
     return _PARAM_TYPES[key]
+
+
+def check_dynamics(plant: Plant, x0: Any, u0: Any, params: tuple) -> None:
+    """Call `f` once the way the numpy backend does, on a population of two copies of
+    (x0, u0), and raise `PlantError` naming the plant when it breaks the contract.
+
+    Run before either backend, so that a plant's own bug is reported as such, not as a
+    numba compile failure or an IndexError deep in the simulator.
+    """
+    n_states = len(plant.states)
+    x = np.repeat(np.asarray(x0, dtype=np.float64)[:, None], 2, axis=1)
+    u = np.repeat(np.asarray(u0, dtype=np.float64)[:, None], 2, axis=1)
+    where_ = f"plant {plant.name!r}: dynamics(t, x, u, p)"
+    try:
+        with np.errstate(all="ignore"):
+            dx = plant.dynamics(0.0, x, u, params)
+    except ValueError as exc:
+        if "truth value of an array" in str(exc):
+            raise PlantError(
+                f"{where_} branches on a state or input value with a Python `if` (or `and`, "
+                f"`or`, `min`, `max`): in the numpy backend x[i] holds a whole population. "
+                f"Write the branch with metatune.where(condition, a, b) or metatune.clip"
+            ) from exc
+        raise PlantError(f"{where_} raised ValueError: {exc}") from exc
+    except Exception as exc:
+        raise PlantError(f"{where_} raised {type(exc).__name__}: {exc}") from exc
+    if not isinstance(dx, (tuple, list)):
+        raise PlantError(f"{where_} must return a tuple of {n_states} derivatives, "
+                         f"got {type(dx).__name__}")
+    if len(dx) != n_states:
+        raise PlantError(f"{where_} returned {len(dx)} derivatives, but the plant has "
+                         f"{n_states} states ({', '.join(plant.states)})")
+    for name, d in zip(plant.states, dx, strict=True):
+        if np.shape(d) not in ((), (2,)):
+            raise PlantError(f"{where_}: the derivative of {name} has shape {np.shape(d)}; "
+                             f"expected a number or one value per candidate")

@@ -28,6 +28,10 @@ hookspec = pluggy.HookspecMarker(PROJECT)
 hookimpl = pluggy.HookimplMarker(PROJECT)
 
 
+#: The distribution shown for plugins registered with `register` rather than installed.
+RUN_TIME = "(registered at run time)"
+
+
 class PluginError(RuntimeError):
     """A plugin failed to load or registered something malformed."""
 
@@ -157,8 +161,20 @@ def _collect(reg: Registry) -> None:
             try:
                 returned = impl.function()
             except Exception as exc:
-                raise PluginError(f"{src}: {hook}() raised {type(exc).__name__}: {exc}") from exc
-            _add(reg, kind, returned, src)
+                raise PluginError(f"{src}: {hook}() raised {type(exc).__name__}: {exc}"
+                                  f"{_skip_hint(src)}") from exc
+            try:
+                _add(reg, kind, returned, src)
+            except PluginError as exc:
+                raise PluginError(f"{exc}{_skip_hint(src)}") from exc.__cause__
+
+
+def _skip_hint(src: Source) -> str:
+    """How to get the other plugins working while this installed one is broken."""
+    if src.distribution in (PROJECT, RUN_TIME):
+        return ""
+    return (f". Until {src.distribution} is fixed, set METATUNE_DISABLE_PLUGINS={src.plugin} "
+            f"to skip it")
 
 
 def _add(reg: Registry, kind: str, returned: Any, src: Source) -> None:
@@ -223,7 +239,7 @@ def registry() -> Registry:
         sources: dict[str, Source] = {}
         _load_entry_points(pm, sources)
         for plugin, name in _EXTRA:
-            _register(pm, plugin, Source(name, "(registered at run time)", "-"), sources)
+            _register(pm, plugin, Source(name, RUN_TIME, "-"), sources)
         try:  # a hook implementation whose name matches no hook (a typo) would never run
             pm.check_pending()
         except pluggy.PluginValidationError as exc:

@@ -15,7 +15,7 @@ from typing import Literal
 import numpy as np
 
 from metatune.case import Case, Metrics
-from metatune.plant import Plant
+from metatune.plant import Plant, check_dynamics
 from metatune.sim import _numpy
 from metatune.sim._setup import Setup, as_population
 from metatune.sim.metrics import COLUMNS, PopulationMetrics, signal_metrics
@@ -36,19 +36,29 @@ log = logging.getLogger("metatune.sim")
 _WARNED: set[str] = set()
 
 
-def _plant_of(case: Case, plant: Plant | None) -> Plant:
-    if plant is not None:
-        return plant
-    from metatune.plugins import get_plant
+_CHECKED: set[tuple[str, int]] = set()
 
-    return get_plant(case.plant)
+
+def _setup(case: Case, plant: Plant | None) -> Setup:
+    """The numbers both backends run on; the plant's dynamics are checked against the
+    contract on first use in this process (metatune.plant.check_dynamics)."""
+    if plant is None:
+        from metatune.plugins import get_plant
+
+        plant = get_plant(case.plant)
+    setup = Setup.of(case, plant)
+    key = (plant.name, id(plant.dynamics))
+    if key not in _CHECKED:
+        check_dynamics(plant, setup.x0, setup.trim, setup.params)
+        _CHECKED.add(key)
+    return setup
 
 
 def evaluate(
     case: Case, gains: object, *, backend: Backend = "auto", plant: Plant | None = None
 ) -> PopulationMetrics:
     """Metrics of every candidate in `gains` ((N, 3) or a single (3,) vector)."""
-    setup = Setup.of(case, _plant_of(case, plant))
+    setup = _setup(case, plant)
     pop = as_population(gains)
     if backend != "numpy":
         from metatune.sim import _numba
@@ -98,7 +108,7 @@ def simulate(case: Case, gains: object, *, plant: Plant | None = None) -> Trajec
     pop = as_population(gains)
     if pop.shape[0] != 1:
         raise ValueError("simulate takes one gain vector; use evaluate for a population")
-    setup = Setup.of(case, _plant_of(case, plant))
+    setup = _setup(case, plant)
     values, sig = _numpy.run(setup, pop, record=True)
     assert sig is not None
     metrics = PopulationMetrics(values).row(0)
