@@ -30,7 +30,7 @@ from metatune.engine import (
 )
 from metatune.meta import BudgetStatus, Context, MetaOptimizer
 from metatune.meta.fixed import FixedOptimizer
-from metatune.store import JOURNAL_FILE, RESULT_FILE
+from metatune.store import JOURNAL_FILE, RESULT_FILE, RunStore
 
 SMALL = GAConfig.manual_init(generations=2).model_copy(update={"population": 6})
 UNLIMITED = Budget(max_attempts=None, max_seconds=None, max_cost_usd=None)
@@ -208,6 +208,32 @@ def test_bad_meta_options_are_a_clear_error_and_leave_no_run_directory(auv, tmp_
     assert not (tmp_path / "run").exists()
     with pytest.raises(plugins.UnknownNameError, match="unknown meta optimizer"):
         tune(auv, "no-such-meta")
+
+
+class _FailsAt(Recorder):
+    """Proposes like Recorder, then raises when asked for attempt `k`."""
+
+    def __init__(self, k: int) -> None:
+        super().__init__(n=5)
+        self.k = k
+
+    def ask(self, context: Context) -> Proposal | None:
+        if context.attempt == self.k:
+            raise RuntimeError("meta-optimiser bug")
+        return super().ask(context)
+
+
+def test_a_run_failing_before_its_first_attempt_leaves_no_directory(auv, tmp_path):
+    with pytest.raises(RuntimeError, match="meta-optimiser bug"):
+        tune(auv, _FailsAt(1), out=tmp_path / "run")
+    assert not (tmp_path / "run").exists()  # so the same out works again
+    tune(auv, Recorder(1), out=tmp_path / "run")
+
+
+def test_a_run_failing_later_keeps_its_journal_to_resume(auv, tmp_path):
+    with pytest.raises(RuntimeError, match="meta-optimiser bug"):
+        tune(auv, _FailsAt(3), out=tmp_path / "run")
+    assert len(RunStore.open(tmp_path / "run").attempts()) == 2
 
 
 # --------------------------------------------------------------------------- fixed

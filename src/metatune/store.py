@@ -93,8 +93,12 @@ class RunStore:
             raise RunStoreError(f"{run_file} does not hold a JSON object")
         return cls(path, config)
 
+    def unstarted(self) -> bool:
+        """No attempt has been journaled (not even a torn one)."""
+        return not self.journal.exists() or self.journal.stat().st_size == 0
+
     def discard(self) -> None:
-        """Undo `create` for a run that never started (its meta-optimiser failed to build)."""
+        """Undo `create` for a run that failed before its first attempt was journaled."""
         for name in (RUN_FILE, JOURNAL_FILE):
             (self.path / name).unlink(missing_ok=True)
         with contextlib.suppress(OSError):  # not empty: it held other files, leave them

@@ -105,15 +105,15 @@ def tune(
     # the directory exists before the meta-optimiser is built: an LLM agent journals its
     # transcript there
     store = RunStore.create(out, run_config) if out is not None else None
-    if optimizer is None:
-        try:
+    try:
+        if optimizer is None:
             optimizer = _build(method, factory, case, seed, store.path if store else None,
                                options)
-        except BaseException:
-            if store:
-                store.discard()
-            raise
-    return _Loop(run_config, optimizer, inner_optimizer, store, observer).run([])
+        return _Loop(run_config, optimizer, inner_optimizer, store, observer).run([])
+    except BaseException:
+        if store is not None and store.unstarted():
+            store.discard()  # nothing finished, nothing to resume: the same --out works again
+        raise
 
 
 def resume(
