@@ -30,16 +30,17 @@ from metatune.bench.summary import Paper
 PAPER_COLUMN: dict[str, MethodSpec] = {"rules": parse_method("llm")}
 
 
-def _pm(mean: float, std: float) -> str:
-    return f"{mean:.2f} +- {std:.2f}"
+def _pm(mean: float, std: float | None, digits: int = 2) -> str:
+    """'mean +- std', with '-' for a std that one value leaves undefined."""
+    return f"{mean:.{digits}f} +- " + ("-" if std is None else f"{std:.{digits}f}")
 
 
 def _paper(success: Paper | None, cost: Paper | None) -> str:
     """The paper's success, NFE and L cells, '-' where it published none."""
     return " | ".join((
-        f"{success.mean:.1f} +- {success.std:.1f}" if success else "-",
+        _pm(success.mean, success.std, 1) if success else "-",
         f"{success.nfe:.0f}" if success and success.nfe is not None else "-",
-        f"{cost.mean:.2f} +- {cost.std:.2f}" if cost else "-",
+        _pm(cost.mean, cost.std) if cost else "-",
     ))
 
 

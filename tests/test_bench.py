@@ -3,6 +3,7 @@ after a kill, Dask against the local pool, and the command's outputs."""
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import signal
@@ -140,6 +141,45 @@ def test_summary_statistics_best_and_paper_numbers():
     assert s.paper("success", "auv", methods[1]) is None
     assert s.paper("cost", "auv", methods[0]).mean == 4.63  # the paper's text
     assert s.complete
+
+
+def _rendered(summary: Summary) -> str:
+    from rich.console import Console
+
+    from metatune.bench import tables
+
+    console = Console(width=200, record=True, file=io.StringIO())
+    for table in tables(summary):
+        console.print(table)
+    return console.export_text()
+
+
+def test_tables_show_method_options_in_headers_and_cells_verbatim():
+    methods = [parse_method("rules[buffer=5]"), parse_method("rules")]
+    rows = [_row("auv", m.label, 0, 100, -1.0, 50 + i) for i, m in enumerate(methods)]
+    text = _rendered(Summary(["auv"], methods, [0, 1], rows))  # seed 1 not finished
+    assert "rules[buffer=5]" in text  # not swallowed as rich markup
+    assert "[1/2 seeds]" in text
+
+
+def test_one_seed_has_no_std_in_tables_or_exports(tmp_path):
+    methods = [parse_method("regular"), parse_method("rules")]
+    rows = [_row(case, m.label, 0, 75, 1.0, 100) for case in ("auv", "cstr") for m in methods]
+    s = Summary(["auv", "cstr"], methods, [0], rows)
+    cell = s.cells["auv", "rules"]
+    assert cell.success_std is None and cell.cost_std is None
+    assert s.average("success", methods[1])[1] == 0.0  # two cases: the spread is defined
+    text = _rendered(s)
+    assert "75.0 ± – (100)" in text  # per cell: one seed
+    assert "75.0 ± 0.0 (100)" in text  # the averages row: two cases
+    assert "paper 75.0 ± 0.0 (4518)" in text  # the paper's own std is still shown
+    s.to_csv(tmp_path / "s.csv")
+    header, first = (tmp_path / "s.csv").read_text().splitlines()[:2]
+    record = dict(zip(header.split(","), first.split(","), strict=True))
+    assert record["success_std"] == "" and record["cost_std"] == ""
+    s.to_json(tmp_path / "s.json")
+    summary = json.loads((tmp_path / "s.json").read_text())["summary"]
+    assert all(r["success_std"] is None and r["cost_std"] is None for r in summary)
 
 
 # -- running grids -------------------------------------------------------------------------

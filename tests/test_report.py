@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import shutil
 import struct
+import warnings
 
 import numpy as np
 import pytest
@@ -101,6 +102,25 @@ def test_cost_and_gain_figures_mark_every_attempt(run_dir):
     assert len(gains.axes) == 3
     for ax in gains.axes:  # one bounds band and one population band per attempt
         assert len(ax.collections) == 2 * n
+
+
+def test_a_run_done_in_generation_0_plots_without_warnings(tmp_path):
+    """One point per attempt: autoscaling framed it as a sliver around that point, the
+    constrained layout collapsed (a UserWarning) and the legend covered the x label."""
+    for seed in range(10):  # helicopter_yaw often meets every target in generation 0
+        run = load_run(make_run(tmp_path / f"seed{seed}", case="helicopter_yaw", seed=seed,
+                                attempts=1).run_dir)
+        if len(run.attempts[0].result.curve) == 1:
+            break
+    else:
+        pytest.fail("no seed met the targets in generation 0")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        paths = plot_run(run.path, tmp_path / "figs")
+    for path in paths:
+        assert_sensible_png(path)
+    lo, hi = cost_figure(run).axes[0].get_xlim()
+    assert lo == 0 and hi >= run.attempts[0].result.nfe
 
 
 def test_simulate_plot_writes_one_response(tmp_path, capsys):

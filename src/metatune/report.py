@@ -246,8 +246,8 @@ def overview_figure(run: RunRecord) -> Figure:
     ax_size.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax_size.set_title("GA size")
     ax_size.set_ylabel("count")
-    ax_size.margins(y=0.15)
-    ax_size.legend(fontsize="small")
+    ax_size.margins(y=0.3)  # headroom for the legend, above the bars whatever their number
+    ax_size.legend(fontsize="small", loc="upper center", ncol=2)
 
     for ax, pair in ((ax_w1, ("mse", "settling")), (ax_w2, ("overshoot", "effort"))):
         for name, marker in zip(pair, ("o-", "s-"), strict=True):
@@ -287,6 +287,7 @@ def overview_figure(run: RunRecord) -> Figure:
 
     for ax in axes.ravel():
         ax.set_xticks(k)
+        ax.set_xlim(k[0] - 0.7, k[-1] + 0.7)  # one attempt's bars would fill the panel
         ax.set_xlabel("attempt")
         ax.grid(alpha=0.3)
     fig.suptitle(f"{run.case.name}: per-attempt overview ({run.method}, seed {run.seed})",
@@ -367,6 +368,10 @@ def cost_figure(run: RunRecord) -> Figure:
     finite = y[np.isfinite(y)]
     if finite.size and finite.max() - finite.min() > 100:
         ax.set_yscale("symlog", linthresh=1.0)
+    # From 0, where attempt 1 starts: autoscaling would frame a run that met its targets
+    # in generation 0 (one point) as a sliver around it, leaving the A1 label far outside
+    # the axes, which collapses the constrained layout.
+    ax.set_xlim(0.0, 1.04 * max(spans[-1][1], 1))
     ax.set_xlabel("cumulative NFE (closed-loop simulations)")
     ax.set_ylabel("baseline cost L")
     ax.grid(alpha=0.3)

@@ -2,8 +2,10 @@
 
 Statistics follow the paper's tables: the sample standard deviation (ddof 1) over seeds
 within a cell, and an averages row whose spread is the sample standard deviation of the
-per-case means. The best method per row is the highest mean success score, ties broken
-by the lower mean NFE (the paper's highlighting rule); for L, the lowest mean.
+per-case means. A sample std of one value is undefined, so it is None (shown `–`, exported
+empty / null) rather than a misleading 0. The best method per row is the highest mean
+success score, ties broken by the lower mean NFE (the paper's highlighting rule); for L,
+the lowest mean L, NFE not consulted. Methods still tied after that are all best.
 
 The paper's numbers (`paper_results.json`, from the paper's tables) sit beside each cell
 where the paper ran that method: regular -> Regular GA, cascade -> Cascade GA, llm ->
@@ -48,25 +50,27 @@ class Cell:
 
     n: int
     success_mean: float
-    success_std: float
+    success_std: float | None
     nfe_mean: float
     cost_mean: float
-    cost_std: float
+    cost_std: float | None
     seconds_mean: float
     usd_mean: float
 
 
 @dataclass(frozen=True)
 class Paper:
-    """The paper's number for a cell: mean, std and (where given) mean NFE."""
+    """The paper's number for a cell: mean, std (None for an average over one case) and
+    (where given) mean NFE."""
 
     mean: float
-    std: float
+    std: float | None
     nfe: float | None
 
 
-def _std(values: np.ndarray) -> float:
-    return float(values.std(ddof=1)) if len(values) > 1 else 0.0
+def _std(values: np.ndarray) -> float | None:
+    """The sample standard deviation; None for fewer than two values, where it is undefined."""
+    return float(values.std(ddof=1)) if len(values) > 1 else None
 
 
 class Summary:
@@ -121,8 +125,10 @@ class Summary:
             return None
         return Paper(mean=value[0], std=value[1], nfe=value[2] if len(value) > 2 else None)
 
-    def average(self, metric: str, method: MethodSpec) -> tuple[float, float, float] | None:
-        """Mean over cases of the per-case means, their sample std, the mean NFE."""
+    def average(self, metric: str,
+                method: MethodSpec) -> tuple[float, float | None, float] | None:
+        """Mean over cases of the per-case means, their sample std, the mean NFE; None
+        unless every case of the method has a cell."""
         cells = [self.cells.get((c, method.label)) for c in self.cases]
         if not cells or any(c is None for c in cells):
             return None
