@@ -404,3 +404,11 @@ def test_resume_after_the_last_attempt_only_writes_the_result(auv, tmp_path):
     (tmp_path / "run" / RESULT_FILE).unlink()
     resumed = resume(tmp_path / "run", meta=Recorder(2))
     assert resumed == full
+
+
+def test_remaining_fraction_is_the_scarcest_budget_left():
+    status = _status(attempts_used=1, max_attempts=4, seconds_used=5.0, max_seconds=10.0,
+                     usd_used=0.04, max_usd=0.05)
+    assert status.remaining_fraction() == pytest.approx(0.2)  # dollars are scarcest
+    assert _status(max_attempts=None, max_seconds=None, max_usd=None).remaining_fraction() == 1
+    assert _status(attempts_used=9, max_attempts=5).remaining_fraction() == 0.0

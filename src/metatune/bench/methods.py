@@ -36,8 +36,6 @@ ALIASES: dict[str, tuple[str, dict[str, Any]]] = {
 }
 #: The paper's three methods, the bench's default columns.
 DEFAULT_METHODS: tuple[str, ...] = ("regular", "cascade", "rules")
-#: Options the bench keeps for itself rather than pass to the meta-optimiser's factory.
-RUN_OPTIONS: frozenset[str] = frozenset({"inner", "max_attempts"})
 #: Short option names of the method specs -> the factory's keyword (the paper's names).
 OPTION_NAMES: dict[str, dict[str, str]] = {"llm": {"prompt": "prompt_format"}}
 #: A method's attempt cap when neither its spec nor --max-attempts sets one: K_max for
