@@ -147,44 +147,57 @@ def test_unknown_param(tmp_path):
     assert "line 3: params.mu: not a parameter of plant 'auv' (did you mean 'mu1'?)" in message
 
 
-def test_bad_value_names_key_line_and_value(tmp_path):
-    message = error_of(tmp_path, FULL.replace("dt = 0.01", "dt = -0.01"))
-    assert "line 10: dt: Input should be greater than 0 (got -0.01)" in message
+#: One edit of FULL each, and the words its error must contain: the file's line, the key
+#: and the value that is wrong.
+EDITS = [
+    pytest.param(
+        "dt = 0.01", "dt = -0.01",
+        ["line 10: dt: Input should be greater than 0 (got -0.01)"],
+        id="bad_value_names_key_line_and_value",
+    ),
+    pytest.param(
+        "reference = 5.0", 'reference = "high"',
+        ["line 6: reference:", "'high'"],
+        id="wrong_type_names_key",
+    ),
+    pytest.param(
+        "mse = 0.5", "mse = 0",
+        ["line 17: targets.mse: Input should be greater than 0 (got 0)"],
+        id="nested_target_error",
+    ),
+    pytest.param(
+        "effort = 0.1\n", "",
+        ["line 16: targets.effort: Field required"],
+        id="missing_target_points_at_table",
+    ),
+    pytest.param(
+        "limits = [-0.5, 0.5]", "limits = [0.5, -0.5]",
+        ["line 9: limits: lower limit 0.5 must be below upper limit -0.5"],
+        id="limits_order",
+    ),
+    pytest.param(
+        "x0 = [0.0, 0.0, 0.0]", "x0 = [0.0, 0.0]",
+        ["line 7: x0 has 2 values but plant 'auv' has 3 states (q, theta, z)"],
+        id="shape_against_plant",
+    ),
+    pytest.param(
+        'output = "z"', 'output = "depth"',
+        ["line 5: output: 'depth' is not one of plant 'auv''s states (q, theta, z)"],
+        id="unknown_channel_name",
+    ),
+    pytest.param(
+        'output = "z"', "output = 3",
+        ["line 5: output = 3 is out of range"],
+        id="channel_index_out_of_range",
+    ),
+]
 
 
-def test_wrong_type_names_key(tmp_path):
-    message = error_of(tmp_path, FULL.replace("reference = 5.0", 'reference = "high"'))
-    assert "line 6: reference:" in message and "'high'" in message
-
-
-def test_nested_target_error(tmp_path):
-    message = error_of(tmp_path, FULL.replace("mse = 0.5", "mse = 0"))
-    assert "line 17: targets.mse: Input should be greater than 0 (got 0)" in message
-
-
-def test_missing_target_points_at_table(tmp_path):
-    message = error_of(tmp_path, FULL.replace("effort = 0.1\n", ""))
-    assert "line 16: targets.effort: Field required" in message
-
-
-def test_limits_order(tmp_path):
-    message = error_of(tmp_path, FULL.replace("limits = [-0.5, 0.5]", "limits = [0.5, -0.5]"))
-    assert "line 9: limits: lower limit 0.5 must be below upper limit -0.5" in message
-
-
-def test_shape_against_plant(tmp_path):
-    message = error_of(tmp_path, FULL.replace("x0 = [0.0, 0.0, 0.0]", "x0 = [0.0, 0.0]"))
-    assert "line 7: x0 has 2 values but plant 'auv' has 3 states (q, theta, z)" in message
-
-
-def test_unknown_channel_name(tmp_path):
-    message = error_of(tmp_path, FULL.replace('output = "z"', 'output = "depth"'))
-    assert "line 5: output: 'depth' is not one of plant 'auv''s states (q, theta, z)" in message
-
-
-def test_channel_index_out_of_range(tmp_path):
-    message = error_of(tmp_path, FULL.replace('output = "z"', "output = 3"))
-    assert "line 5: output = 3 is out of range" in message
+@pytest.mark.parametrize(("old", "new", "expected"), EDITS)
+def test_an_error_names_the_line_key_and_value(tmp_path, old, new, expected):
+    message = error_of(tmp_path, FULL.replace(old, new))
+    for words in expected:
+        assert words in message
 
 
 def test_missing_plant(tmp_path):

@@ -312,19 +312,13 @@ def test_debug_shows_the_traceback():
     assert "Traceback" in proc.stderr and "UnknownNameError" in proc.stderr
 
 
-def test_help_does_not_import_numba_or_matplotlib():
-    code = ("import sys; from metatune import cli; cli.build_parser(); "
-            "print(sorted(m for m in ('numba', 'matplotlib', 'rich') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout
-    assert out.strip() == "[]"
-
-
 def test_import_metatune_and_help_stay_light():
-    """`import metatune` and building the parser load neither numpy nor pydantic: the public
-    names are imported on first use, the commands import what they need when they run."""
+    """`import metatune` and building the parser load none of the heavy libraries: the
+    public names are imported on first use, the commands import what they need when they
+    run."""
+    heavy = ("numba", "matplotlib", "rich", "numpy", "pydantic", "pluggy")
     code = ("import sys, metatune; from metatune import cli; cli.build_parser(); "
-            "print(sorted(m for m in ('numpy', 'pydantic', 'pluggy') if m in sys.modules))")
+            f"print(sorted(m for m in {heavy!r} if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "[]"
